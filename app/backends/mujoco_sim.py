@@ -1,0 +1,116 @@
+"""In-process MuJoCo simulation backend: 1 kHz physics with joint PD.
+
+The controller's :class:`~lta_control.types.JointCommand` is held for the
+controller period and the PD law runs every physics step (1 kHz):
+``τ = kp (q_d + q̇_d·τ_k - q) + kd (q̇_d - q̇) + τ_ff``, clipped to the effort limit,
+where τ_k is the time since the command arrived (the set-point is extrapolated
+along its velocity rather than held as a staircase).
+
+Joints and actuators are mapped by name; MuJoCo quaternions are w-x-y-z,
+pinocchio's x-y-z-w (converted here, nowhere else).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from lta_control.types import JointCommand, MeasuredState
+from robots.description import FOOT_ORDER, RobotDescription
+
+
+class MujocoSim:
+    """MuJoCo model of a RobotDescription, stepped at its MJCF timestep (1 kHz)."""
+
+    def __init__(self, desc: RobotDescription, q0_pin: np.ndarray, contact_threshold_n: float = 5.0) -> None:
+        self.desc = desc
+        self.model = mujoco.MjModel.from_xml_string(desc.mjcf_xml)
+        self.data = mujoco.MjData(self.model)
+        self.dt = float(self.model.opt.timestep)
+        m = self.model
+        free = [j for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+        if len(free) != 1:
+            raise ValueError(f"{desc.name}: MJCF must have exactly one free joint, found {len(free)}")
+        self._free_q = int(m.jnt_qposadr[free[0]])
+        self._free_v = int(m.jnt_dofadr[free[0]])
+        names = [j.name for j in desc.joints]
+        self._jq = np.array(
+            [m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)] for n in names]
+        )
+        self._jv = np.array([m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)] for n in names])
+        self._act = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in names])
+        if np.any(self._act < 0):
+            raise ValueError(
+                f"{desc.name}: MJCF lacks actuators for {[n for n, a in zip(names, self._act, strict=True) if a < 0]}"
+            )
+        self._effort = np.array([j.effort for j in desc.joints])
+        touch = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"{k}_touch") for k in FOOT_ORDER]
+        self._touch_adr = np.array([m.sensor_adr[i] for i in touch])
+        self.contact_threshold = contact_threshold_n
+        self.tau = np.zeros(len(names))
+        self._pin_q = np.zeros(7 + len(names))
+        self.set_state(q0_pin)
+
+    def set_state(self, q_pin_joints: np.ndarray) -> None:
+        """Set base pose and joints from a pinocchio-order configuration of the *description's* joints.
+
+        ``q_pin_joints`` = [base xyz, quat xyzw, joints in desc.joints order].
+        """
+        d = self.data
+        d.qpos[:] = self.model.qpos0
+        d.qvel[:] = 0.0
+        fq = self._free_q
+        d.qpos[fq : fq + 3] = q_pin_joints[0:3]
+        x, y, z, w = q_pin_joints[3:7]
+        d.qpos[fq + 3 : fq + 7] = (w, x, y, z)
+        d.qpos[self._jq] = q_pin_joints[7:]
+        mujoco.mj_forward(self.model, d)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def apply(self, cmd: JointCommand, duration: float) -> None:
+        """Run the PD loop on ``cmd`` for ``duration`` seconds of physics."""
+        d, m = self.data, self.model
+        steps = max(1, round(duration / self.dt))
+        for k in range(steps):
+            q = d.qpos[self._jq]
+            dq = d.qvel[self._jv]
+            tau = cmd.kp * (cmd.q + cmd.dq * (k * self.dt) - q) + cmd.kd * (cmd.dq - dq) + cmd.tau_ff
+            np.clip(tau, -self._effort, self._effort, out=tau)
+            d.ctrl[self._act] = tau
+            mujoco.mj_step(m, d)
+        self.tau = tau
+
+    def state(self) -> MeasuredState:
+        d = self.data
+        fq, fv = self._free_q, self._free_v
+        w, x, y, z = d.qpos[fq + 3 : fq + 7]
+        R = np.empty(9)
+        mujoco.mju_quat2Mat(R, d.qpos[fq + 3 : fq + 7])
+        return MeasuredState(
+            t=self.time,
+            base_pos=d.qpos[fq : fq + 3].copy(),
+            base_quat=np.array([x, y, z, w]),
+            base_lin_vel=d.qvel[fv : fv + 3].copy(),  # world frame for a free joint
+            base_ang_vel=R.reshape(3, 3) @ d.qvel[fv + 3 : fv + 6],  # body -> world
+            q=d.qpos[self._jq].copy(),
+            dq=d.qvel[self._jv].copy(),
+            foot_contact=d.sensordata[self._touch_adr] > self.contact_threshold,
+        )
+
+    def pin_configuration(self) -> np.ndarray:
+        """[base xyz, quat xyzw, joints in desc.joints order] of the simulated robot."""
+        d, fq, out = self.data, self._free_q, self._pin_q
+        out[0:3] = d.qpos[fq : fq + 3]
+        w, x, y, z = d.qpos[fq + 3 : fq + 7]
+        out[3:7] = (x, y, z, w)
+        out[7:] = d.qpos[self._jq]
+        return out.copy()
+
+    def joint_positions(self) -> np.ndarray:
+        return self.data.qpos[self._jq].copy()
+
+    def joint_velocities(self) -> np.ndarray:
+        return self.data.qvel[self._jv].copy()

@@ -1,0 +1,128 @@
+"""Headless replay: a recorded mocap clip drives the controller and the MuJoCo robot.
+
+Fixed-rate loop in simulated time: every controller period (2 ms) the mocap
+source is sampled at ``t · speed``, the controller computes a command, and the
+simulation runs its 1 kHz PD for one period. Not paced to the wall clock (the
+report gives the real-time factor); the operator console paces the same loop.
+"""
+
+from __future__ import annotations
+
+import time
+from contextlib import nullcontext
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from app.backends.mujoco_sim import MujocoSim
+from app.metrics import ReplayMetrics, open_trace
+from lta_control.teleop.config import TeleopConfig
+from lta_control.teleop.controller import TeleopController
+from lta_control.teleop.operator_frame import OperatorFrame
+from mocap_adapters.bvh import load_bvh
+from mocap_adapters.bvh_source import BvhReplaySource
+from mocap_adapters.skeleton import check_drivable
+from robots import registry
+
+
+class ReplayError(Exception):
+    """The clip cannot drive the robot (message says why, naming the file)."""
+
+
+@dataclass
+class ReplayConfig:
+    """``lta-console replay`` options.
+
+    clip: BVH file. robot: registry name. speed: mocap time per simulated time.
+    controller: "wbc" (thesis IK-WBC) or "direct" (EE-only baseline, Fig. 3.5).
+    mirror: the left hand is the control hand. tail_s: simulated time after the
+    clip ends (the robot holds in TS0). duration_s: stop early (None = clip + tail).
+    """
+
+    clip: Path
+    robot: str = registry.DEFAULT
+    speed: float = 1.0
+    controller: str = "wbc"
+    mirror: bool = False
+    trace: Path | None = None
+    tail_s: float = 1.0
+    duration_s: float | None = None
+    teleop: TeleopConfig = field(default_factory=TeleopConfig)
+
+
+def _strategies(transitions: list[tuple[str, float]], t_end: float) -> list[dict]:
+    out = []
+    for i, (name, t0) in enumerate(transitions):
+        t1 = transitions[i + 1][1] if i + 1 < len(transitions) else t_end
+        out.append({"name": name, "t_enter": round(t0, 4), "t_exit": round(t1, 4)})
+    return out
+
+
+def _count_dropouts(valid: list[bool], period_s: float, timeout_s: float) -> int:
+    """Runs of invalid samples longer than the stream timeout."""
+    drops, run = 0, 0
+    limit = int(np.ceil(timeout_s / period_s))
+    for v in valid:
+        run = 0 if v else run + 1
+        if run == limit:
+            drops += 1
+    return drops
+
+
+def run_replay(cfg: ReplayConfig) -> dict:
+    """Run the replay; returns the report dict. Raises ReplayError for undrivable clips."""
+    if cfg.controller not in ("wbc", "direct"):
+        raise ReplayError(f"--controller must be 'wbc' or 'direct', got {cfg.controller!r}")
+    if cfg.speed <= 0:
+        raise ReplayError(f"--speed must be > 0, got {cfg.speed}")
+    clip = load_bvh(cfg.clip)
+    reason = check_drivable(clip, mirror=cfg.mirror)
+    if reason is not None:
+        raise ReplayError(reason)
+    source = BvhReplaySource(clip, mirror=cfg.mirror)
+    desc = registry.get(cfg.robot)
+    ctl = TeleopController(desc, cfg.teleop, wbc=(cfg.controller == "wbc"))
+    q0 = ctl.frames.home_q()
+    sim = MujocoSim(desc, np.concatenate([q0[:7], ctl.frames.joints_of(q0)]))
+    dt = cfg.teleop.dt
+    clip_s = source.duration / cfg.speed
+    total = cfg.duration_s if cfg.duration_s is not None else clip_s + cfg.tail_s
+    n_ticks = round(total / dt)
+    lower = np.array([j.lower for j in desc.joints])
+    upper = np.array([j.upper for j in desc.joints])
+    vel = np.array([j.velocity for j in desc.joints])
+    with open_trace(cfg.trace) if cfg.trace else nullcontext() as trace:
+        metrics = ReplayMetrics(ctl, desc.home_base_height, lower, upper, vel, trace=trace)
+        valid: list[bool] = []
+        wall0 = time.perf_counter()
+        for i in range(n_ticks):
+            t = i * dt
+            tm = t * cfg.speed
+            frame: OperatorFrame | None = source.frame_at(tm) if tm <= source.duration else None
+            if frame is not None:
+                valid.append(frame.valid)
+            cmd = ctl.step(t, frame, sim.state())
+            sim.apply(cmd, dt)
+            metrics.update(t + dt, sim.pin_configuration(), sim.joint_velocities(), dt)
+        wall = time.perf_counter() - wall0
+    report = {
+        "robot": desc.name,
+        "clip": str(cfg.clip),
+        "controller": cfg.controller,
+        "speed": cfg.speed,
+        "mirror": cfg.mirror,
+        "sim_time_s": n_ticks * dt,
+        **metrics.summary(),
+        "strategies": _strategies(ctl.transitions, n_ticks * dt),
+        "auto_steps": ctl.auto_steps,
+        "qp_failures": ctl.qp_failures,
+        "last_qp_error": ctl.last_error,
+        "realtime_factor": (n_ticks * dt) / wall if wall > 0 else None,
+        "mocap": {
+            "frames": source.frames,
+            "invalid_frames": int(np.count_nonzero(~source.valid)),
+            "dropouts": _count_dropouts(valid, dt, cfg.teleop.stream_timeout_s),
+        },
+    }
+    return report

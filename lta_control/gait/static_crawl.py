@@ -1,0 +1,180 @@
+"""Static crawl gait (thesis §3.2.2, Fig 3.3): one foot at a time, CoM first moved inside
+the support triangle of the other three.
+
+Pure planning, no solver: every tick :meth:`StaticCrawl.step` returns a
+:class:`CrawlReference` (which foot swings, where it should be, where the CoM
+should be) that a strategy turns into WBC tasks. Positions are world frame, m.
+Feet keys follow ``robots.description.FOOT_ORDER`` (FL, FR, RL, RR).
+
+Per leg: ``shift`` (4 feet down, CoM moves to the centroid of the next support
+triangle) → ``swing`` (foot lifts on a sine apex profile while moving to its
+foothold) → next leg. Footholds: the nominal stance offset (base-yaw frame) around
+the planned base position half a stance period after touchdown (a Raibert-like
+choice that keeps each foot centred under its hip over its stance).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lta_control.wbc.constraints import shift_target
+
+#: Lateral-sequence crawl: each swing foot's diagonal partner never swings next.
+CRAWL_SEQUENCE: tuple[str, ...] = ("RL", "FL", "RR", "FR")
+
+
+@dataclass(frozen=True)
+class CrawlConfig:
+    """Static crawl timing and geometry.
+
+    shift_s: CoM shift duration before each lift-off, s. swing_s: swing duration, s.
+    com_margin: how deep inside the next support triangle the CoM goes before lift-off, m.
+    step_height: swing apex above the stance height, m. max_speed: |v_xy| cap, m/s.
+    max_yaw_rate: rad/s. max_step: cap on one foot's displacement per swing, m.
+    """
+
+    shift_s: float = 1.2
+    swing_s: float = 0.7
+    com_margin: float = 0.06
+    step_height: float = 0.07
+    max_speed: float = 0.08
+    max_yaw_rate: float = 0.2
+    max_step: float = 0.15
+
+    @property
+    def cycle_s(self) -> float:
+        return 4.0 * (self.shift_s + self.swing_s)
+
+
+@dataclass
+class CrawlReference:
+    """What the WBC should do this tick."""
+
+    phase: str  # "shift" | "swing"
+    swing_foot: str | None
+    swing_target: np.ndarray | None  # (3,) world position of the swing foot this tick
+    swing_velocity: np.ndarray | None
+    stance: tuple[str, ...]
+    com_target_xy: np.ndarray
+    base_xy: np.ndarray  # planned base position (x, y), m
+    base_yaw: float  # planned base heading, rad
+    touchdown: bool = False  # True on the tick the swing foot lands
+
+
+def _smooth(s: float) -> float:
+    """Minimum-jerk profile 0 -> 1 (zero velocity and acceleration at both ends)."""
+    s = min(max(s, 0.0), 1.0)
+    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
+
+
+def _rot2(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+@dataclass
+class StaticCrawl:
+    """Crawl planner driven by a body velocity command.
+
+    Args (constructor):
+        feet: current world positions of the four feet {key: (3,)}.
+        nominal: nominal foot offsets (x, y) from the base in the base-yaw frame.
+        base_xy, base_yaw: current base position and heading.
+    """
+
+    feet: dict[str, np.ndarray]
+    nominal: dict[str, np.ndarray]
+    base_xy: np.ndarray
+    base_yaw: float
+    config: CrawlConfig = field(default_factory=CrawlConfig)
+    leg_index: int = 0
+    phase: str = "shift"
+    t_phase: float = 0.0
+    _start: np.ndarray | None = None
+    _goal: np.ndarray | None = None
+    _com_from: np.ndarray | None = None
+    _com_goal: np.ndarray | None = None
+    cycles_done: int = 0
+    legs_done: int = 0
+
+    def __post_init__(self) -> None:
+        self.feet = {k: np.array(v, dtype=float) for k, v in self.feet.items()}
+        self.base_xy = np.array(self.base_xy, dtype=float)
+
+    @property
+    def swing_foot(self) -> str:
+        return CRAWL_SEQUENCE[self.leg_index % 4]
+
+    def support_triangle(self, lifted: str) -> np.ndarray:
+        return np.array([self.feet[k][:2] for k in self.feet if k != lifted])
+
+    def at_leg_boundary(self) -> bool:
+        """True between legs (all four feet down, about to shift): a safe place to stop."""
+        return self.phase == "shift" and self.t_phase == 0.0
+
+    def step(self, dt: float, v_cmd_xy: np.ndarray, yaw_rate: float, com_xy: np.ndarray) -> CrawlReference:
+        """Advance by dt (s) with body-frame velocity command (m/s) and yaw rate (rad/s)."""
+        cfg = self.config
+        v = np.asarray(v_cmd_xy, dtype=float)
+        speed = float(np.linalg.norm(v))
+        if speed > cfg.max_speed:
+            v = v * (cfg.max_speed / speed)
+        wz = float(np.clip(yaw_rate, -cfg.max_yaw_rate, cfg.max_yaw_rate))
+        self.base_xy = self.base_xy + _rot2(self.base_yaw) @ v * dt
+        self.base_yaw += wz * dt
+        foot = self.swing_foot
+        stance_all = tuple(self.feet)
+        touchdown = False
+        if self.phase == "shift":
+            if self.t_phase == 0.0:
+                self._com_from = np.array(com_xy[:2], dtype=float)
+                self._com_goal = shift_target(self._com_from, self.support_triangle(foot), cfg.com_margin)
+            s = _smooth(self.t_phase / cfg.shift_s)
+            com = (1 - s) * self._com_from + s * self._com_goal
+            self.t_phase += dt
+            ref = CrawlReference(
+                "shift", None, None, None, stance_all, com, self.base_xy.copy(), self.base_yaw
+            )
+            if self.t_phase >= cfg.shift_s:
+                self.phase, self.t_phase = "swing", 0.0
+                self._start = self.feet[foot].copy()
+                self._goal = self._foothold(foot, v, wz)
+            return ref
+        assert self._start is not None and self._goal is not None
+        self.t_phase += dt
+        s = min(self.t_phase / cfg.swing_s, 1.0)
+        sx = _smooth(s)
+        p = self._start + (self._goal - self._start) * sx
+        p[2] = self._start[2] + (self._goal[2] - self._start[2]) * sx + cfg.step_height * np.sin(np.pi * s)
+        ds = 30.0 * s * s * (1.0 - s) ** 2 / cfg.swing_s
+        vel = (self._goal - self._start) * ds
+        vel[2] += cfg.step_height * np.pi * np.cos(np.pi * s) / cfg.swing_s
+        stance = tuple(k for k in self.feet if k != foot)
+        com = self._com_goal
+        if s >= 1.0:
+            touchdown = True
+            self.feet[foot] = self._goal.copy()
+            self.phase, self.t_phase = "shift", 0.0
+            self.leg_index += 1
+            self.legs_done += 1
+            if self.leg_index % 4 == 0:
+                self.cycles_done += 1
+            vel = np.zeros(3)
+        return CrawlReference(
+            "swing", foot, p, vel, stance, com, self.base_xy.copy(), self.base_yaw, touchdown
+        )
+
+    def _foothold(self, foot: str, v: np.ndarray, wz: float) -> np.ndarray:
+        cfg = self.config
+        lead = cfg.swing_s + 0.5 * (cfg.cycle_s - cfg.swing_s)
+        yaw = self.base_yaw + wz * lead
+        base = self.base_xy + _rot2(self.base_yaw) @ v * lead
+        goal_xy = base + _rot2(yaw) @ self.nominal[foot]
+        start = self.feet[foot]
+        d = goal_xy - start[:2]
+        n = float(np.linalg.norm(d))
+        if n > cfg.max_step:
+            goal_xy = start[:2] + d * (cfg.max_step / n)
+        return np.array([goal_xy[0], goal_xy[1], start[2]])

@@ -1,0 +1,68 @@
+"""Tunable parameters of the teleoperation controller (one dataclass, units in names/docs)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from lta_control.gait.static_crawl import CrawlConfig
+
+
+@dataclass
+class TeleopConfig:
+    """Weights, gains and strategy parameters.
+
+    Gains are the K of eq 3.9 in 1/s (K·dt < 1 at 500 Hz). Weights are the w of
+    eq 3.6; the thesis tuned them by trial in factors of 10, so did we, on the
+    sample clip, for b1_z1; the same values drive the other robots unchanged.
+    """
+
+    dt: float = 0.002  # controller period, s (500 Hz)
+    mu_position: float = 1.0  # eq 3.14 scale on hand displacement
+    mu_rotation: float = 1.0
+    # eq 3.9 gains, 1/s
+    ee_gain: float = 150.0
+    base_gain: float = 40.0
+    foot_gain: float = 100.0
+    com_gain: float = 10.0
+    # eq 3.6 weights
+    w_ee: float = 1.0
+    w_base: float = 1.0
+    w_base_hold: float = 0.05
+    w_ee_hold: float = 0.3
+    w_foot: float = 1.0
+    w_com: float = 0.3
+    w_joint: float = 0.02  # w_Jnt
+    w_mnp: float = 0.2  # eq 3.11 split; w_prev = 1 - w_mnp
+    w_camera: float = 0.02  # low-weight head -> camera orientation task (§3.2.2)
+    camera_task: bool = False  # follow the operator's head with the camera frame
+    com_margin: float = 0.03  # support polygon shrink, m
+    # TS2b automatic stepping (eq 3.13): |D_x| or |D_y| above the limit for
+    # com_residual_hold_s triggers one crawl cycle in the direction of D.
+    com_residual_limit: float = 0.15  # m/s
+    com_residual_hold_s: float = 0.3
+    auto_step_length: float = 0.10  # m per foot per automatic cycle
+    # TS3: lift clearance and timings
+    foot_clearance: float = 0.06  # m
+    ts3_shift_s: float = 1.5
+    ts3_lift_s: float = 0.6
+    ts3_lower_s: float = 0.6
+    ts3_recenter_s: float = 0.6
+    ts3_max_offset: float = 0.12  # |foot displacement| cap from its lifted anchor, m
+    ts3_triangle_margin: float = 0.06  # CoM must be this far inside before lift-off, m
+    # Lift a foot only once the measured body has settled: the thesis' PD damping
+    # (B1 Kd 8) leaves the body swaying for a while after a CoM shift.
+    settle_speed: float = 0.03  # m/s, measured base horizontal speed
+    # Fraction of the IK-vs-measured base pose error removed per tick (0 = open
+    # loop as in the thesis; see TeleopController._base_feedback).
+    base_feedback: float = 1.0
+    # TS4: hand offset -> body velocity
+    ts4_velocity_gain: float = 1.0  # (m/s) per m of hand offset
+    ts4_yaw_gain: float = 1.0  # (rad/s) per rad of hand yaw
+    ts4_deadband: float = 0.01  # m
+    # TS5: home
+    home_gain: float = 2.0  # 1/s
+    w_home: float = 1.0
+    # input
+    debounce_s: float = 0.25
+    stream_timeout_s: float = 0.2
+    crawl: CrawlConfig = field(default_factory=CrawlConfig)

@@ -1,0 +1,353 @@
+"""The teleoperation controller: operator frames in, PD joint commands out, 500 Hz.
+
+Per tick: decode both hands (hysteresis + debounce) -> select the strategy ->
+the strategy sets WBC targets -> one QP solve (eq 3.1) -> integrate the IK
+model -> joint set-points with a quasi-static gravity feed-forward.
+
+The IK model is integrated open loop (as in the thesis, whose recorded joint
+trajectories were replayed on a simulator): the measured robot only closes the
+loop through the joint PD. A failed QP holds the last safe command (zero joint
+velocity, the IK state unchanged) and is counted.
+
+``wbc=False`` gives the thesis' Fig. 3.5 baseline ("direct"): end-effector-only
+IK on the arm joints (base and legs frozen), the TS3 foot moved by its own leg
+with no CoM shift, no whole-body tasks or constraints; base strategies and the
+crawl are not possible without the WBC and hold. Joint limits stay enforced.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from lta_control.gait.static_crawl import StaticCrawl
+from lta_control.teleop.config import TeleopConfig
+from lta_control.teleop.hand_code import Selection, StrategySelector
+from lta_control.teleop.mapping import yaw_rotation
+from lta_control.teleop.operator_frame import HandPose, OperatorFrame
+from lta_control.teleop.robot_frames import RobotFrames
+from lta_control.teleop.strategies import ALL, POS, Strategy, make_strategy
+from lta_control.types import JointCommand, MeasuredState
+from lta_control.wbc.constraints import ComPolygonConstraint, HaltConstraint
+from lta_control.wbc.errors import InfeasibleQPError
+from lta_control.wbc.feedforward import GravityFeedForward
+from lta_control.wbc.kinematics import KinematicModel
+from lta_control.wbc.manipulability import Limb, ManipulabilityGradient
+from lta_control.wbc.solver import JointLimits, WholeBodyIK
+from lta_control.wbc.tasks import ComTask, FrameTask, JointTask
+from robots.description import FOOT_ORDER, RobotDescription
+
+
+class TeleopController:
+    """Whole-body teleoperation of a legged manipulator (thesis Ch. 3)."""
+
+    def __init__(self, desc: RobotDescription, config: TeleopConfig | None = None, wbc: bool = True) -> None:
+        self.desc = desc
+        self.config = config or TeleopConfig()
+        self.wbc = wbc
+        self.kin = KinematicModel(desc.urdf_xml)
+        self.frames = RobotFrames(desc, self.kin)
+        f = self.frames
+        self.ik = WholeBodyIK(self.kin, JointLimits(f.lower, f.upper, f.velocity), self.config.dt)
+        limbs = [
+            Limb(
+                desc.foot_frames[k],
+                tuple(int(i) for i in f.leg_iv[k]),
+                tuple(int(i) + 1 for i in f.leg_iv[k]),
+                True,
+            )
+            for k in FOOT_ORDER
+        ]
+        limbs.append(
+            Limb(desc.ee_frame, tuple(int(i) for i in f.arm_iv), tuple(int(i) + 1 for i in f.arm_iv), False)
+        )
+        self.manipulability = ManipulabilityGradient(self.kin, limbs)
+        self.feedforward = GravityFeedForward(self.kin)
+        self.selector = StrategySelector(self.config.debounce_s, self.config.stream_timeout_s)
+        self.all_feet: tuple[str, ...] = FOOT_ORDER
+        self.reset(f.home_q())
+
+    # -- lifecycle -----------------------------------------------------------------
+    def reset(self, q: np.ndarray) -> None:
+        """Start (again) from configuration q in TS0."""
+        self.q = q.copy()
+        self.dq = np.zeros(self.kin.nv)
+        self.t = 0.0
+        self.kin.update(self.q)
+        home = self.frames.home_q()
+        self.kin.update(home)
+        Rz = yaw_rotation(self.kin.placement(self.frames.base).rotation)
+        pb = self.kin.placement(self.frames.base).translation
+        self._nominal = {
+            k: (Rz.T @ (self.kin.placement(self.frames.feet[k]).translation - pb))[:2] for k in FOOT_ORDER
+        }
+        self.kin.update(self.q)
+        self.joint_task = JointTask(
+            self.kin, self.config.w_joint, self.config.w_mnp, self.manipulability if self.wbc else None
+        )
+        self.stance: tuple[str, ...] = FOOT_ORDER
+        self.gripper_closed = False
+        self.gripper_q = self.desc.gripper_open
+        self.strategy: Strategy = make_strategy(self, "TS0")
+        self.pending: Selection | None = None
+        self.targets: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.com_residual: np.ndarray | None = None
+        self.velocity_command = np.zeros(3)
+        self.auto_steps = 0
+        self.qp_failures = 0
+        self.last_error: str | None = None
+        self.transitions: list[tuple[str, float]] = [("TS0", 0.0)]
+        self.qp_solve_us = 0.0
+        self.tick_us = 0.0
+        self.measured: MeasuredState | None = None
+        self.reset_problem(self.stance)
+
+    # -- problem building blocks (used by strategies) ------------------------------
+    def reset_problem(self, stance: tuple[str, ...]) -> None:
+        """Fresh QP: joint task (eq 3.11), halted stance feet, CoM polygon (eq 3.7)."""
+        self.ik.clear()
+        self.targets = {}
+        if self.wbc:
+            self.ik.add_task(self.joint_task)
+            self.stance = ()
+            self.set_stance(stance)
+            if self.config.camera_task:
+                self.camera_task = self.ik.add_task(
+                    FrameTask(
+                        self.kin,
+                        self.desc.camera_frame,
+                        np.array([0, 0, 0] + [self.config.w_camera] * 3),
+                        self.config.base_gain,
+                        name="camera",
+                    )
+                )
+        else:
+            self.stance = stance
+
+    def set_stance(self, stance: tuple[str, ...]) -> None:
+        """Halt the stance feet in position (latched where they are now) and bound the CoM."""
+        if not self.wbc:
+            self.stance = stance
+            return
+        for k in self.stance:
+            if k not in stance:
+                self.ik.remove_constraint(f"halt:{k}")
+        for k in stance:
+            if k not in self.stance or f"halt:{k}" not in self.ik.constraints:
+                self.ik.add_constraint(
+                    HaltConstraint(self.kin, self.desc.foot_frames[k], POS, name=f"halt:{k}")
+                )
+        self.stance = tuple(stance)
+        if len(stance) >= 3:
+            pts = np.array([self.ik.constraints[f"halt:{k}"].p_lock[:2] for k in stance])
+            self.ik.add_constraint(ComPolygonConstraint(pts, margin=self.config.com_margin))
+        else:
+            self.ik.remove_constraint("com_polygon")
+
+    def hold_base(self, weight: float, mask: np.ndarray = ALL) -> FrameTask:
+        return self.ik.add_task(
+            FrameTask(self.kin, self.desc.base_frame, weight * mask, self.config.base_gain, name="base_hold")
+        )
+
+    def hold_ee(self, weight: float, mask: np.ndarray = ALL) -> FrameTask:
+        return self.ik.add_task(
+            FrameTask(self.kin, self.desc.ee_frame, weight * mask, self.config.ee_gain, name="ee_hold")
+        )
+
+    def foot_positions(self) -> dict[str, np.ndarray]:
+        return {k: self.kin.placement(self.frames.feet[k]).translation.copy() for k in FOOT_ORDER}
+
+    def nominal_offsets(self) -> dict[str, np.ndarray]:
+        """Foot (x, y) offsets from the base in the base-yaw frame at the home pose, m."""
+        return {k: v.copy() for k, v in self._nominal.items()}
+
+    def base_yaw(self) -> float:
+        R = self.kin.placement(self.frames.base).rotation
+        return float(np.arctan2(R[1, 0], R[0, 0]))
+
+    def begin_crawl(self, crawl: StaticCrawl) -> None:
+        """Problem for a static crawl: base height/attitude held, EE welded to the base, CoM task."""
+        cfg = self.config
+        self.reset_problem(stance=FOOT_ORDER)
+        self.crawl_base = self.ik.add_task(
+            FrameTask(
+                self.kin,
+                self.desc.base_frame,
+                np.array([0, 0, 1, 1, 1, 1.0]) * cfg.w_base,
+                cfg.base_gain,
+                name="base",
+            )
+        )
+        self.ik.add_constraint(
+            HaltConstraint(
+                self.kin, self.desc.ee_frame, POS, relative_to=self.desc.base_frame, name="halt:ee@base"
+            )
+        )
+        self.hold_ee(cfg.w_ee_hold, np.array([0, 0, 0, 1, 1, 1.0]))
+        self.crawl_com = self.ik.add_task(
+            ComTask(self.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), cfg.com_gain)
+        )
+        self.crawl_z = self.kin.placement(self.frames.base).translation[2]
+
+    def crawl_tick(self, crawl: StaticCrawl, v_body: np.ndarray, yaw_rate: float) -> None:
+        ref = crawl.step(self.config.dt, v_body, yaw_rate, self.kin.com[:2])
+        if ref.stance != self.stance:
+            self.set_stance(ref.stance)
+        if ref.swing_foot is not None and not ref.touchdown:
+            task = self.ik.tasks.get("foot")
+            if task is None:
+                task = self.ik.add_task(
+                    FrameTask(
+                        self.kin,
+                        self.desc.foot_frames[ref.swing_foot],
+                        np.array([self.config.w_foot] * 3 + [0.0] * 3),
+                        self.config.foot_gain,
+                        name="foot",
+                    )
+                )
+            assert isinstance(task, FrameTask) and ref.swing_target is not None
+            task.set_target(ref.swing_target, np.eye(3), np.concatenate([ref.swing_velocity, np.zeros(3)]))
+            self.targets["foot"] = (ref.swing_target, np.eye(3))
+        elif "foot" in self.ik.tasks:
+            self.ik.remove_task("foot")
+            self.set_stance(FOOT_ORDER)
+        self.crawl_com.target[:2] = ref.com_target_xy
+        c, s = np.cos(ref.base_yaw), np.sin(ref.base_yaw)
+        R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        self.crawl_base.set_target(np.array([ref.base_xy[0], ref.base_xy[1], self.crawl_z]), R)
+
+    # -- the tick ----------------------------------------------------------------------
+    def step(
+        self, t: float, frame: OperatorFrame | None, measured: MeasuredState | None = None
+    ) -> JointCommand:
+        """One controller tick at time t (s) with the latest operator frame (None: none arrived).
+
+        ``measured`` (optional) is the robot's state; the controller uses it only to
+        wait for the body to settle before lifting a foot.
+        """
+        t0 = time.perf_counter()
+        self.t = t
+        self.measured = measured
+        if measured is not None and self.config.base_feedback > 0.0:
+            self._base_feedback(measured)
+        self.kin.update(self.q)
+        hand: HandPose | None = None
+        if frame is None:
+            sel = self.selector.stale(t)
+        else:
+            sel = self.selector.update(t, frame.left_flexion, frame.right_flexion, frame.valid)
+            hand = frame.right_hand if frame.valid else None
+            if hand is None and sel.strategy != "TS0":
+                sel = Selection("TS0")
+        self._switch(sel, hand)
+        if sel.gripper_closed is not None and self.strategy.name.startswith("TS1"):
+            self.gripper_closed = sel.gripper_closed
+        dq = np.zeros(self.kin.nv)
+        self.com_residual = None
+        if self.strategy.solves:
+            ts = time.perf_counter()
+            try:
+                dq = self.ik.solve()
+            except InfeasibleQPError as exc:
+                self.qp_failures += 1
+                self.last_error = str(exc)
+                dq = np.zeros(self.kin.nv)
+            self.qp_solve_us = (time.perf_counter() - ts) * 1e6
+            com_task = next((tk for tk in self.ik.tasks.values() if isinstance(tk, ComTask)), None)
+            if com_task is not None:
+                self.com_residual = self.kin.J_com @ dq - com_task.desired_velocity
+        else:
+            self.qp_solve_us = 0.0
+        self.joint_task.dq_prev = dq
+        self.dq = dq
+        stance_fids = [self.frames.feet[k] for k in self.stance]
+        tau = self.feedforward.torques(self.q, stance_fids)
+        if self.strategy.solves:
+            self.q = self.kin.integrate(self.q, dq, self.config.dt)
+        self._move_gripper()
+        cmd = JointCommand(
+            q=self.frames.joints_of(self.q),
+            dq=dq[self.frames.iv],
+            tau_ff=tau[self.frames.iv - 6],
+            kp=self.frames.kp,
+            kd=self.frames.kd,
+        )
+        self.tick_us = (time.perf_counter() - t0) * 1e6
+        return cmd
+
+    def _base_feedback(self, m: MeasuredState) -> None:
+        """Pull the IK model's floating base toward the measured one (first-order, gain per tick).
+
+        Open loop, the IK never learns that the body sagged or crept on its PD
+        legs, and a heavy robot on three compliant legs does creep; with the
+        base fed back, the CoM polygon constraint and the CoM/base tasks act on
+        the real body, and the stance-foot halts re-solve the legs around it.
+        The joints stay the IK's own (smooth set-points).
+        """
+        a = self.config.base_feedback
+        M_ik = pin.XYZQUATToSE3(self.q[:7])
+        M_meas = pin.XYZQUATToSE3(np.concatenate([m.base_pos, m.base_quat]))
+        self.q[:7] = pin.SE3ToXYZQUAT(M_ik * pin.exp6(a * pin.log6(M_ik.inverse() * M_meas)))
+
+    def body_settled(self) -> bool:
+        """Measured base horizontal speed below ``settle_speed`` (True without a measurement)."""
+        m = self.measured
+        return m is None or float(np.linalg.norm(m.base_lin_vel[:2])) < self.config.settle_speed
+
+    def _switch(self, sel: Selection, hand: HandPose | None) -> None:
+        if sel.strategy == self.strategy.name and not self.strategy.finishing:
+            self.strategy.update(hand)
+            return
+        if self.strategy.busy:
+            self.strategy.finish()
+            return
+        new = make_strategy(self, sel.strategy)
+        if not self.wbc and sel.strategy[:3] in ("TS2", "TS4"):
+            new = make_strategy(self, "TS0")  # impossible without whole-body control
+            new.name = sel.strategy
+        self.strategy = new
+        self.transitions.append((sel.strategy, self.t))
+        if not self.wbc:
+            self._direct_setup(new)
+        new.enter(hand)
+        if not self.wbc:
+            self._direct_lock(new)
+        new.update(hand)
+
+    def _direct_setup(self, s: Strategy) -> None:
+        self.ik.clear()
+
+    def _direct_lock(self, s: Strategy) -> None:
+        """Baseline: only the joints of the commanded limb may move."""
+        f = self.frames
+        free: list[int] = []
+        if s.name.startswith("TS1"):
+            free = list(f.arm_iv)
+        elif s.name.startswith("TS3"):
+            from lta_control.teleop.strategies import TS3_FOOT
+
+            free = list(f.leg_iv[TS3_FOOT[s.name]])
+        elif s.name == "TS5":
+            free = list(range(6, self.kin.nv))
+        locked = [i for i in range(self.kin.nv) if i not in free]
+        self.ik.lock(locked)
+        for name in list(self.ik.tasks):
+            if name not in ("ee", "foot", "posture"):
+                self.ik.remove_task(name)
+        for name in list(self.ik.constraints):
+            self.ik.remove_constraint(name)
+
+    def _move_gripper(self) -> None:
+        if self.frames.gripper_iq is None:
+            return
+        target = self.desc.gripper_closed if self.gripper_closed else self.desc.gripper_open
+        step = 2.0 * self.config.dt  # rad per tick (1 rad/s... 2 rad/s gripper speed)
+        self.gripper_q += float(np.clip(target - self.gripper_q, -step, step))
+        self.q[self.frames.gripper_iq] = self.gripper_q
+
+    # -- read-outs ---------------------------------------------------------------------
+    @property
+    def strategy_name(self) -> str:
+        return self.strategy.name

@@ -1,0 +1,155 @@
+"""Hand postures → teleoperation strategy (thesis Table 3.1).
+
+A hand's posture is a 5-digit code (thumb..pinky), 0 = open, 1 = closed. Flexion
+angles are turned into digits with hysteresis (:class:`DigitDecoder`); the pair
+(left, right) is looked up in :data:`STRATEGY_CODES`; a posture must hold for a
+debounce time before it takes effect (:class:`StrategySelector`). Any posture not
+in the table, missing finger data or a stale stream means TS0.
+
+Table 3.1 as extracted lists the left-hand codes of TS3a, TS3c and TS3d
+(01111, 00111, 00011) but the TS3b cell is empty. We fill it with 00001: not
+used by any other row, and it keeps the number of closed left digits distinct
+between the four TS3 variants (4, 1, 3, 2). Change it here if your copy of the
+thesis says otherwise.
+
+Gripper gesture (the thesis says only "end-effector can be opened and closed"):
+in TS1a/b/c the *left thumb* commands the gripper: left 00000 = open, left
+10000 = closed, the right hand still selects the sub-strategy. The gripper state
+is latched, so an object stays gripped in every other strategy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+Code = tuple[int, int, int, int, int]
+
+
+def code(s: str) -> Code:
+    """'01111' -> (0, 1, 1, 1, 1)."""
+    if len(s) != 5 or set(s) - {"0", "1"}:
+        raise ValueError(f"hand code must be 5 digits of 0/1, got {s!r}")
+    return tuple(int(c) for c in s)  # type: ignore[return-value]
+
+
+#: (left, right) -> strategy name. Thesis Table 3.1 (+ TS3b filled, see module docstring).
+STRATEGY_CODES: dict[tuple[Code, Code], str] = {
+    (code("00000"), code("00000")): "TS0",
+    (code("00000"), code("11111")): "TS1a",
+    (code("00000"), code("00111")): "TS1b",
+    (code("00000"), code("01111")): "TS1c",
+    (code("11111"), code("01111")): "TS2a",
+    (code("11111"), code("00111")): "TS2b",
+    (code("01111"), code("00111")): "TS3a",
+    (code("00001"), code("00111")): "TS3b",
+    (code("00111"), code("00111")): "TS3c",
+    (code("00011"), code("00111")): "TS3d",
+    (code("11111"), code("10110")): "TS4",
+    (code("11111"), code("11111")): "TS5",
+}
+
+GRIPPER_CLOSED_LEFT: Code = code("10000")
+_TS1 = {right: name for (left, right), name in STRATEGY_CODES.items() if name.startswith("TS1")}
+
+STRATEGIES: tuple[str, ...] = tuple(dict.fromkeys(STRATEGY_CODES.values()))
+
+
+@dataclass(frozen=True)
+class Selection:
+    """Decoded posture: strategy name and the gripper command it carries (None = unchanged)."""
+
+    strategy: str
+    gripper_closed: bool | None = None
+
+
+def lookup(left: Code | None, right: Code | None) -> Selection:
+    """Map a (left, right) posture to a strategy; unknown or missing -> TS0."""
+    if left is None or right is None:
+        return Selection("TS0")
+    name = STRATEGY_CODES.get((left, right))
+    if name is not None:
+        return Selection(name, False if name.startswith("TS1") else None)
+    if left == GRIPPER_CLOSED_LEFT and right in _TS1:
+        return Selection(_TS1[right], True)
+    return Selection("TS0")
+
+
+@dataclass
+class DigitDecoder:
+    """Flexion (rad) -> open/closed per digit with hysteresis.
+
+    A digit closes when its flexion exceeds ``close_rad`` and opens again only
+    below ``open_rad``; in between it keeps its state. The thumb flexes less
+    than the fingers, hence its own thresholds.
+    """
+
+    close_rad: float = 0.9
+    open_rad: float = 0.5
+    thumb_close_rad: float = 0.6
+    thumb_open_rad: float = 0.3
+    state: np.ndarray = field(default_factory=lambda: np.zeros(5, dtype=np.int8))
+
+    def __post_init__(self) -> None:
+        self._close = np.array([self.thumb_close_rad] + [self.close_rad] * 4)
+        self._open = np.array([self.thumb_open_rad] + [self.open_rad] * 4)
+
+    def update(self, flexion: np.ndarray | None) -> Code | None:
+        if flexion is None:
+            return None
+        f = np.asarray(flexion, dtype=float)
+        if f.shape != (5,) or not np.all(np.isfinite(f)):
+            return None
+        self.state[f > self._close] = 1
+        self.state[f < self._open] = 0
+        return tuple(int(x) for x in self.state)  # type: ignore[return-value]
+
+
+@dataclass
+class StrategySelector:
+    """Debounced strategy selection.
+
+    ``debounce_s``: a new posture must be seen continuously this long before it
+    takes effect (short finger transitions pass through unrelated codes).
+    A stale input (no valid frame for ``timeout_s``) drops to TS0 at once: a
+    dropped stream holds the robot.
+    """
+
+    debounce_s: float = 0.25
+    timeout_s: float = 0.2
+    active: Selection = field(default_factory=lambda: Selection("TS0"))
+    _candidate: Selection | None = None
+    _since: float = 0.0
+    _last_valid_t: float | None = None
+    left: DigitDecoder = field(default_factory=DigitDecoder)
+    right: DigitDecoder = field(default_factory=DigitDecoder)
+    left_code: Code | None = None
+    right_code: Code | None = None
+
+    def update(
+        self, t: float, left_flexion: np.ndarray | None, right_flexion: np.ndarray | None, valid: bool = True
+    ) -> Selection:
+        if valid:
+            self._last_valid_t = t
+            self.left_code = self.left.update(left_flexion)
+            self.right_code = self.right.update(right_flexion)
+        elif self._last_valid_t is None or t - self._last_valid_t > self.timeout_s:
+            self.active, self._candidate = Selection("TS0"), None
+            return self.active
+        else:
+            return self.active
+        sel = lookup(self.left_code, self.right_code)
+        if sel == self.active:
+            self._candidate = None
+        elif sel != self._candidate:
+            self._candidate, self._since = sel, t
+        elif t - self._since >= self.debounce_s:
+            self.active, self._candidate = sel, None
+        return self.active
+
+    def stale(self, t: float) -> Selection:
+        """Call when no frame arrived this tick."""
+        if self._last_valid_t is None or t - self._last_valid_t > self.timeout_s:
+            self.active, self._candidate = Selection("TS0"), None
+        return self.active

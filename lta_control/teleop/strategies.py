@@ -1,0 +1,415 @@
+"""Teleoperation strategies TS0-TS5 (thesis Table 3.1, §3.2.3).
+
+Each strategy configures the WBC's tasks and constraints on entry (anchored at
+the current IK state, so nothing jumps) and updates targets every tick from the
+right hand. Strategies that leave the robot in a state that must not be
+abandoned (a foot in the air, a crawl step half done) report ``busy`` and are
+driven to a safe end by :meth:`Strategy.finish` before the next one starts.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from lta_control.gait.static_crawl import StaticCrawl
+from lta_control.teleop.mapping import RelativePoseMap, yaw_rotation
+from lta_control.teleop.operator_frame import HandPose
+from lta_control.wbc.constraints import HaltConstraint, shift_target, signed_margin
+from lta_control.wbc.tasks import ComTask, FrameTask, PostureTask
+
+if TYPE_CHECKING:
+    from lta_control.teleop.controller import TeleopController
+
+POS = np.array([1, 1, 1, 0, 0, 0], dtype=bool)
+ORI = np.array([0, 0, 0, 1, 1, 1], dtype=bool)
+ALL = np.ones(6, dtype=bool)
+
+#: What each strategy locks, for UIs and reports.
+LOCKS: dict[str, str] = {
+    "TS0": "nothing sent: robot holds its last command",
+    "TS1a": "feet (position); EE follows hand pose",
+    "TS1b": "feet; EE position held, orientation follows hand",
+    "TS1c": "feet; EE orientation held, position follows hand",
+    "TS2a": "feet, EE position (world); base follows hand",
+    "TS2b": "feet, EE pose (world); base follows hand; automatic stepping",
+    "TS3a": "other feet, EE pose (world); FR foot follows hand",
+    "TS3b": "other feet, EE pose (world); FL foot follows hand",
+    "TS3c": "other feet, EE pose (world); RR foot follows hand",
+    "TS3d": "other feet, EE pose (world); RL foot follows hand",
+    "TS4": "EE position locally to base; static crawl from hand offset",
+    "TS5": "feet; all joints return home",
+}
+
+TS3_FOOT = {"TS3a": "FR", "TS3b": "FL", "TS3c": "RR", "TS3d": "RL"}
+
+
+class Strategy:
+    name = "TS0"
+    #: solve the QP this tick? TS0 sends no reference: the IK state is frozen.
+    solves = True
+
+    def __init__(self, ctl: TeleopController, name: str) -> None:
+        self.ctl = ctl
+        self.name = name
+        self.finishing = False
+
+    def enter(self, hand: HandPose | None) -> None:
+        pass
+
+    def update(self, hand: HandPose | None) -> None:
+        pass
+
+    @property
+    def busy(self) -> bool:
+        return False
+
+    def finish(self) -> None:
+        """Called instead of update() once a switch is requested, until busy is False."""
+        self.finishing = True
+        self.update(None)
+
+
+class Hold(Strategy):
+    """TS0: no reference sent; the IK state (and so the PD set-point) is frozen."""
+
+    solves = False
+
+
+class EndEffector(Strategy):
+    """TS1a/b/c: feet locked, EE pose / orientation / position follows the hand."""
+
+    def enter(self, hand: HandPose | None) -> None:
+        c = self.ctl
+        c.reset_problem(stance=c.all_feet)
+        cfg = c.config
+        c.hold_base(cfg.w_base_hold)
+        self.task = c.ik.add_task(
+            FrameTask(c.kin, c.desc.ee_frame, np.full(6, cfg.w_ee), cfg.ee_gain, name="ee")
+        )
+        M = c.kin.placement(c.frames.ee)
+        self.map = RelativePoseMap(cfg.mu_position, cfg.mu_rotation)
+        assert hand is not None
+        self.map.anchor(hand, M.translation, M.rotation, c.kin.placement(c.frames.base).rotation)
+        self.p0, self.R0 = M.translation.copy(), M.rotation.copy()
+
+    def update(self, hand: HandPose | None) -> None:
+        if hand is None:
+            return
+        p, R = self.map.target(hand)
+        if self.name == "TS1b":
+            p = self.p0
+        elif self.name == "TS1c":
+            R = self.R0
+        self.task.set_target(p, R)
+        self.ctl.targets["ee"] = (p, R)
+
+
+class Base(Strategy):
+    """TS2a (EE position halted) and TS2b (EE pose halted, automatic stepping, eq 3.13)."""
+
+    def enter(self, hand: HandPose | None) -> None:
+        c = self.ctl
+        cfg = c.config
+        self.stepping: StaticCrawl | None = None
+        self._breach_since: float | None = None
+        self._setup_track()
+        M = c.kin.placement(c.frames.base)
+        self.map = RelativePoseMap(cfg.mu_position, cfg.mu_rotation)
+        assert hand is not None
+        self.map.anchor(hand, M.translation, M.rotation, M.rotation)
+        self.base_p0 = M.translation.copy()
+        self.com0 = c.kin.com.copy()
+        self.hand = hand
+
+    def _setup_track(self) -> None:
+        c = self.ctl
+        cfg = c.config
+        c.reset_problem(stance=c.all_feet)
+        self.base_task = c.ik.add_task(
+            FrameTask(c.kin, c.desc.base_frame, np.full(6, cfg.w_base), cfg.base_gain, name="base")
+        )
+        if self.name == "TS2a":
+            c.ik.add_constraint(HaltConstraint(c.kin, c.desc.ee_frame, POS, name="halt:ee"))
+            c.hold_ee(cfg.w_ee_hold, ORI)
+            self.com_task = None
+        else:
+            c.ik.add_constraint(HaltConstraint(c.kin, c.desc.ee_frame, ALL, name="halt:ee"))
+            self.com_task = c.ik.add_task(ComTask(c.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), cfg.com_gain))
+
+    @property
+    def busy(self) -> bool:
+        return self.stepping is not None
+
+    def update(self, hand: HandPose | None) -> None:
+        c = self.ctl
+        if hand is not None:
+            self.hand = hand
+        if self.stepping is not None:
+            self._update_stepping()
+            return
+        if self.finishing:
+            return
+        p, R = self.map.target(self.hand)
+        self.base_task.set_target(p, R)
+        c.targets["base"] = (p, R)
+        if self.com_task is not None:
+            self.com_task.target = self.com0 + np.array([p[0] - self.base_p0[0], p[1] - self.base_p0[1], 0.0])
+            self._watch_residual()
+
+    def _watch_residual(self) -> None:
+        """Eq 3.13: D = J_CoM q̇ - ẋ_CoM from the previous solve; sustained breach -> step."""
+        c = self.ctl
+        cfg = c.config
+        D = c.com_residual
+        if D is None:
+            return
+        if max(abs(D[0]), abs(D[1])) > cfg.com_residual_limit:
+            if self._breach_since is None:
+                self._breach_since = c.t
+            elif c.t - self._breach_since >= cfg.com_residual_hold_s:
+                self._start_stepping(-D[:2])
+        else:
+            self._breach_since = None
+
+    def _start_stepping(self, direction_world: np.ndarray) -> None:
+        """One static-crawl cycle toward the CoM target (the residual D points away from it)."""
+        c = self.ctl
+        cfg = c.config
+        self._breach_since = None
+        n = float(np.linalg.norm(direction_world))
+        if n < 1e-9:
+            return
+        crawl = StaticCrawl(
+            feet=c.foot_positions(),
+            nominal=c.nominal_offsets(),
+            base_xy=c.kin.placement(c.frames.base).translation[:2],
+            base_yaw=c.base_yaw(),
+            config=cfg.crawl,
+        )
+        R = yaw_rotation(c.kin.placement(c.frames.base).rotation)[:2, :2]
+        self.step_v = R.T @ (direction_world / n) * (cfg.auto_step_length / cfg.crawl.cycle_s)
+        self.stepping = crawl
+        c.auto_steps += 1
+        c.begin_crawl(crawl)
+
+    def _update_stepping(self) -> None:
+        c = self.ctl
+        assert self.stepping is not None
+        c.crawl_tick(self.stepping, self.step_v, 0.0)
+        if self.stepping.legs_done >= 4 and self.stepping.at_leg_boundary():
+            self.stepping = None
+            # Resume tracking from where the steps left us; the base target stays where the hand says.
+            self._setup_track()
+            self.com0 = c.kin.com.copy() - np.array(
+                [
+                    c.kin.placement(c.frames.base).translation[0] - self.base_p0[0],
+                    c.kin.placement(c.frames.base).translation[1] - self.base_p0[1],
+                    0.0,
+                ]
+            )
+
+
+class Foot(Strategy):
+    """TS3a-d: one foot follows the hand; CoM shifted into the new support triangle first.
+
+    Phases: shift (CoM task to the triangle centroid, 4 feet down) -> lift (foot up by
+    ``foot_clearance``) -> teleop (foot = lifted anchor + μ Δhand) -> on exit: lower
+    (foot straight down to the ground height it left) -> recenter (CoM back to the
+    4-foot centroid).
+    """
+
+    def enter(self, hand: HandPose | None) -> None:
+        c = self.ctl
+        cfg = c.config
+        self.foot = TS3_FOOT[self.name]
+        self.others = tuple(k for k in c.all_feet if k != self.foot)
+        self.phase = "shift"
+        self.t_phase = 0.0
+        self.ground_z = c.kin.placement(c.frames.feet[self.foot]).translation[2]
+        c.reset_problem(stance=c.all_feet)
+        c.ik.add_constraint(HaltConstraint(c.kin, c.desc.ee_frame, ALL, name="halt:ee"))
+        c.hold_base(cfg.w_base_hold, np.array([0, 0, 1, 1, 1, 1], dtype=bool))
+        self.com_task = c.ik.add_task(ComTask(c.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), cfg.com_gain))
+        self.com_from = c.kin.com[:2].copy()
+        feet = c.foot_positions()
+        self.tri = np.array([feet[k][:2] for k in self.others])
+        self.com_goal = shift_target(self.com_from, self.tri, cfg.ts3_triangle_margin)
+        self.hand0 = hand
+        self.map = RelativePoseMap(cfg.mu_position, cfg.mu_rotation)
+
+    @property
+    def busy(self) -> bool:
+        return self.phase not in ("shift", "done")
+
+    def _smooth(self, duration: float) -> float:
+        s = min(self.t_phase / duration, 1.0)
+        return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))  # minimum jerk
+
+    def update(self, hand: HandPose | None) -> None:
+        c = self.ctl
+        cfg = c.config
+        self.t_phase += cfg.dt
+        if self.phase == "shift":
+            s = self._smooth(cfg.ts3_shift_s)
+            self.com_task.target[:2] = (1 - s) * self.com_from + s * self.com_goal
+            inside = signed_margin(c.kin.com[:2], self.tri) > cfg.ts3_triangle_margin - 0.01
+            if self.finishing:
+                self.phase = "done"
+            elif s >= 1.0 and inside and c.body_settled():
+                self._lift(hand)
+        elif self.phase == "lift":
+            s = self._smooth(cfg.ts3_lift_s)
+            p = self.p_ground + np.array([0.0, 0.0, cfg.foot_clearance * s])
+            self.foot_task.set_target(p, np.eye(3))
+            if s >= 1.0:
+                self.phase, self.t_phase = "teleop", 0.0
+                if hand is not None:
+                    self.map.anchor(hand, p, np.eye(3), c.kin.placement(c.frames.base).rotation)
+                self.p_lifted = p
+        elif self.phase == "teleop":
+            if self.finishing:
+                self._lower()
+            elif hand is not None:
+                if not self.map.anchored:
+                    self.map.anchor(hand, self.p_lifted, np.eye(3), c.kin.placement(c.frames.base).rotation)
+                p, _ = self.map.target(hand)
+                d = p - self.p_lifted
+                n = float(np.linalg.norm(d))
+                if n > cfg.ts3_max_offset:
+                    p = self.p_lifted + d * (cfg.ts3_max_offset / n)
+                p[2] = max(p[2], self.ground_z + 0.01)
+                self.foot_task.set_target(p, np.eye(3))
+                c.targets["foot"] = (p, np.eye(3))
+        elif self.phase == "lower":
+            s = self._smooth(cfg.ts3_lower_s)
+            p = self.p_from.copy()
+            p[2] = (1 - s) * self.p_from[2] + s * self.ground_z
+            self.foot_task.set_target(p, np.eye(3))
+            if s >= 1.0:
+                self._recenter()
+        elif self.phase == "recenter":
+            s = self._smooth(cfg.ts3_recenter_s)
+            self.com_task.target[:2] = (1 - s) * self.com_from + s * self.com_goal
+            if s >= 1.0:
+                self.phase = "done"
+
+    def finish(self) -> None:
+        self.finishing = True
+        if self.phase == "lift":  # let the lift complete its profile, then lower
+            self.update(None)
+            if self.phase == "teleop":
+                self._lower()
+            return
+        self.update(None)
+
+    def _lift(self, hand: HandPose | None) -> None:
+        c = self.ctl
+        cfg = c.config
+        self.phase, self.t_phase = "lift", 0.0
+        c.set_stance(self.others)
+        self.p_ground = c.kin.placement(c.frames.feet[self.foot]).translation.copy()
+        self.foot_task = c.ik.add_task(
+            FrameTask(
+                c.kin,
+                c.desc.foot_frames[self.foot],
+                np.array([cfg.w_foot] * 3 + [0.0] * 3),
+                cfg.foot_gain,
+                name="foot",
+            )
+        )
+
+    def _lower(self) -> None:
+        self.phase, self.t_phase = "lower", 0.0
+        self.p_from = self.ctl.kin.placement(self.ctl.frames.feet[self.foot]).translation.copy()
+
+    def _recenter(self) -> None:
+        c = self.ctl
+        c.ik.remove_task("foot")
+        c.set_stance(c.all_feet)
+        self.phase, self.t_phase = "recenter", 0.0
+        self.com_from = c.kin.com[:2].copy()
+        feet = c.foot_positions()
+        self.com_goal = np.array([feet[k][:2] for k in c.all_feet]).mean(axis=0)
+
+
+class Crawl(Strategy):
+    """TS4: static crawl; body velocity from the right hand's offset; EE locked locally to the base."""
+
+    def enter(self, hand: HandPose | None) -> None:
+        c = self.ctl
+        cfg = c.config
+        self.crawl = StaticCrawl(
+            feet=c.foot_positions(),
+            nominal=c.nominal_offsets(),
+            base_xy=c.kin.placement(c.frames.base).translation[:2],
+            base_yaw=c.base_yaw(),
+            config=cfg.crawl,
+        )
+        c.begin_crawl(self.crawl)
+        self.map = RelativePoseMap(1.0, 1.0)
+        assert hand is not None
+        M = c.kin.placement(c.frames.base)
+        self.map.anchor(hand, M.translation, M.rotation, M.rotation)
+        self.hand = hand
+        self.v_body = np.zeros(2)
+        self.yaw_rate = 0.0
+
+    @property
+    def busy(self) -> bool:
+        return not self.crawl.at_leg_boundary()
+
+    def update(self, hand: HandPose | None) -> None:
+        c = self.ctl
+        cfg = c.config
+        if hand is not None:
+            self.hand = hand
+        if self.finishing:
+            if self.crawl.at_leg_boundary():
+                return
+            v, wz = self.v_body, self.yaw_rate  # finish the step at the speed it started with
+        else:
+            dp, dw = self.map.displacement(self.hand)
+            R = yaw_rotation(c.kin.placement(c.frames.base).rotation)
+            off = (R.T @ dp)[:2]
+            n = float(np.linalg.norm(off))
+            off = off * max(0.0, n - cfg.ts4_deadband) / n if n > 1e-9 else off
+            v = cfg.ts4_velocity_gain * off
+            wz = cfg.ts4_yaw_gain * float(dw[2])
+            self.v_body, self.yaw_rate = v, wz
+        c.crawl_tick(self.crawl, v, wz)
+        c.velocity_command = np.array([v[0], v[1], wz])
+
+
+class Home(Strategy):
+    """TS5: every joint back to its home position (feet stay, CoM kept in the polygon)."""
+
+    def enter(self, hand: HandPose | None) -> None:
+        c = self.ctl
+        cfg = c.config
+        c.reset_problem(stance=c.all_feet)
+        c.ik.add_task(PostureTask(c.kin, c.frames.home_q(), cfg.w_home, cfg.home_gain))
+
+
+STRATEGY_CLASSES: dict[str, type[Strategy]] = {
+    "TS0": Hold,
+    "TS1a": EndEffector,
+    "TS1b": EndEffector,
+    "TS1c": EndEffector,
+    "TS2a": Base,
+    "TS2b": Base,
+    "TS3a": Foot,
+    "TS3b": Foot,
+    "TS3c": Foot,
+    "TS3d": Foot,
+    "TS4": Crawl,
+    "TS5": Home,
+}
+
+
+def make_strategy(ctl: TeleopController, name: str) -> Strategy:
+    cls = STRATEGY_CLASSES.get(name)
+    if cls is None:
+        raise ValueError(f"unknown strategy {name!r}; known: {sorted(STRATEGY_CLASSES)}")
+    return cls(ctl, name)

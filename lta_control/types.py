@@ -1,0 +1,40 @@
+"""Typed data crossing the controller boundary (backends and UIs meet the controller here)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class JointCommand:
+    """PD set-point per actuated joint, in ``RobotDescription.joints`` order.
+
+    τ = kp (q - q_meas) + kd (dq - dq_meas) + tau_ff, clipped to the effort limit.
+    Units: rad, rad/s, N m, N m/rad, N m s/rad.
+    """
+
+    q: np.ndarray
+    dq: np.ndarray
+    tau_ff: np.ndarray
+    kp: np.ndarray
+    kd: np.ndarray
+
+
+@dataclass
+class MeasuredState:
+    """Robot state as a backend reports it (world frame, m, rad).
+
+    base_quat is x-y-z-w. Joint arrays are in ``RobotDescription.joints`` order.
+    foot_contact follows ``FOOT_ORDER``.
+    """
+
+    t: float
+    base_pos: np.ndarray
+    base_quat: np.ndarray
+    base_lin_vel: np.ndarray
+    base_ang_vel: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    foot_contact: np.ndarray

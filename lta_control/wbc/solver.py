@@ -1,0 +1,151 @@
+"""The IK-WBC QP of thesis eq 3.1-3.5, solved with daqp.
+
+    min_q̇ ½ q̇ᵀ(AᵀA + εI)q̇ - bᵀA q̇
+    s.t.  equality rows (halt, eqs 3.3/3.12), inequality rows (CoM polygon, eq 3.7),
+          bounds on actuated joints (velocity, eq 3.4, with the thesis' safety
+          factor 2; position, eq 3.5, as a velocity bound over one tick).
+
+Why daqp: a dense active-set solver with warm start that takes the Hessian
+directly; OSQP/Clarabel through qpsolvers re-factor every call (2.7-4 ms per
+tick measured here, past the 2 ms deadline). Why not placo: placo has no
+damping-toward-previous task (eq 3.11) and no task gain K (eq 3.9); emulating K
+by moving targets from Python cost ~200 µs/tick. See bench/wbc_tick.py.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import daqp
+import numpy as np
+
+from lta_control.wbc.constraints import Constraint
+from lta_control.wbc.errors import InfeasibleQPError
+from lta_control.wbc.kinematics import KinematicModel
+from lta_control.wbc.tasks import Task
+
+_INF = 1e30
+
+
+@dataclass
+class JointLimits:
+    """Actuated-joint limits in q̇ order (length nv - 6).
+
+    lower, upper: position limits (rad); velocity: hardware velocity limit (rad/s).
+    margin: distance (rad) kept from the position limits so PD overshoot in the
+    simulation never crosses the hardware limit.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    velocity_safety_factor: float = 2.0
+    margin: float = 0.03
+    position_gain: float = 0.5  # fraction of the remaining range allowed per tick
+
+
+class WholeBodyIK:
+    """Tasks and constraints that can be added and removed every tick; one QP solve per tick."""
+
+    def __init__(self, kin: KinematicModel, limits: JointLimits, dt: float, tikhonov: float = 1e-6) -> None:
+        self.kin = kin
+        self.limits = limits
+        self.dt = float(dt)
+        self.tikhonov = float(tikhonov)
+        self.tasks: dict[str, Task] = {}
+        self.constraints: dict[str, Constraint] = {}
+        nv = kin.nv
+        self._eps_I = self.tikhonov * np.eye(nv)
+        self._lb = np.full(nv, -_INF)
+        self._ub = np.full(nv, _INF)
+        self._vmax = limits.velocity / limits.velocity_safety_factor
+        self._qlo = limits.lower + limits.margin
+        self._qhi = limits.upper - limits.margin
+        self.last_dq = np.zeros(nv)
+        self.last_exitflag = 0
+        self._locked = np.zeros(nv, dtype=bool)
+
+    def lock(self, v_indices: np.ndarray | list[int]) -> None:
+        """Freeze these q̇ entries at zero (base entries included); ``unlock_all`` undoes it."""
+        self._locked[np.asarray(v_indices, dtype=int)] = True
+
+    def unlock_all(self) -> None:
+        self._locked[:] = False
+
+    # -- composition --------------------------------------------------------
+    def add_task(self, task: Task) -> Task:
+        self.tasks[task.name] = task
+        return task
+
+    def remove_task(self, name: str) -> None:
+        self.tasks.pop(name, None)
+
+    def add_constraint(self, c: Constraint) -> Constraint:
+        self.constraints[c.name] = c
+        return c
+
+    def remove_constraint(self, name: str) -> None:
+        self.constraints.pop(name, None)
+
+    def clear(self) -> None:
+        """Remove every task and constraint and unlock all DoFs."""
+        self.tasks.clear()
+        self.constraints.clear()
+        self.unlock_all()
+
+    # -- solve ----------------------------------------------------------------
+    def joint_bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on actuated-joint velocities combining eqs 3.4 and 3.5."""
+        qj = q[7:]
+        k = self.limits.position_gain / self.dt
+        lo = np.maximum(-self._vmax, (self._qlo - qj) * k)
+        hi = np.minimum(self._vmax, (self._qhi - qj) * k)
+        # Outside the margin already (e.g. started there): allow motion back inside only.
+        np.minimum(lo, 0.0, out=lo, where=qj < self._qlo)
+        np.maximum(hi, 0.0, out=hi, where=qj > self._qhi)
+        lo = np.minimum(lo, hi)
+        return lo, hi
+
+    def solve(self) -> np.ndarray:
+        """Solve at the configuration of the last ``kin.update``; returns q̇ (nv,).
+
+        Raises:
+            InfeasibleQPError: the problem has no solution or the result is not finite.
+        """
+        kin = self.kin
+        rows = [t.rows(kin) for t in self.tasks.values()]
+        if rows:
+            A = np.concatenate([r[0] for r in rows])
+            b = np.concatenate([r[1] for r in rows])
+            H = A.T @ A + self._eps_I
+            f = -(A.T @ b)
+        else:
+            H = self._eps_I.copy()
+            f = np.zeros(kin.nv)
+        lo, hi = self.joint_bounds(kin.q)
+        self._lb[:6], self._ub[:6] = -_INF, _INF
+        self._lb[6:] = lo
+        self._ub[6:] = hi
+        self._lb[self._locked] = 0.0
+        self._ub[self._locked] = 0.0
+        crow = [c.rows(kin, self.dt) for c in self.constraints.values()]
+        if crow:
+            C = np.concatenate([r[0] for r in crow])
+            bl = np.concatenate([self._lb] + [r[1] for r in crow])
+            bu = np.concatenate([self._ub] + [r[2] for r in crow])
+            sense = np.zeros(bl.shape[0], dtype=np.int32)
+            i = kin.nv
+            for c, r in zip(self.constraints.values(), crow, strict=True):
+                k = r[0].shape[0]
+                if c.equality:
+                    sense[i : i + k] = 5
+                i += k
+        else:
+            C = np.zeros((0, kin.nv))
+            bl, bu = self._lb, self._ub
+            sense = np.zeros(kin.nv, dtype=np.int32)
+        x, _, exitflag, _ = daqp.solve(H, f, C, bu, bl, sense)
+        self.last_exitflag = int(exitflag)
+        InfeasibleQPError.check(np.asarray(x), exitflag, list(self.constraints))
+        self.last_dq = np.asarray(x)
+        return self.last_dq

@@ -1,0 +1,165 @@
+"""Least-squares tasks of the IK-WBC (thesis §3.2.1, eqs 3.6, 3.8-3.11).
+
+Each task yields rows ``(A_i, b_i)`` already multiplied by its weight, so that the
+solver minimises ``Σ ||A_i q̇ - b_i||²`` (eq 3.1 with A, b stacked as in eq 3.6).
+Targets and errors are in the IK model's world frame; orientation errors use
+the logarithm map ``log3(R_target R_current^T)`` (world axes), which always gives
+the shortest rotation (the thesis adopts this form in eq 6.14; Ch. 3 subtracts
+RPY angles, which breaks near ±π).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+
+import numpy as np
+import pinocchio as pin
+
+from lta_control.wbc.kinematics import KinematicModel
+
+_I3 = np.eye(3)
+
+
+class Task(ABC):
+    """A weighted least-squares objective on q̇."""
+
+    name: str
+
+    @abstractmethod
+    def rows(self, kin: KinematicModel) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(A, b)`` with A of shape (k, nv), weights applied."""
+
+
+def frame_error(kin: KinematicModel, fid: int, p_target: np.ndarray, R_target: np.ndarray) -> np.ndarray:
+    """6-vector ``[p_t - p, log3(R_t R^T)]`` of frame ``fid`` in world axes (m, rad)."""
+    M = kin.placement(fid)
+    err = np.empty(6)
+    err[:3] = p_target - M.translation
+    err[3:] = pin.log3(R_target @ M.rotation.T)
+    return err
+
+
+class FrameTask(Task):
+    """Cartesian velocity task on one frame, eq 3.9: ẋ = ẋ_target + K (x_target - x).
+
+    Attributes:
+        weights: (6,) per-DoF weight ``[x, y, z, roll, pitch, yaw]`` (world axes);
+            a zero weight masks that DoF out of the task.
+        gain: K in 1/s. With the 500 Hz loop, K·dt must stay below 1.
+        p_target: (3,) m, world.  R_target: (3, 3) world <- frame.
+        v_target: (6,) feed-forward twist [m/s, rad/s], world axes.
+    """
+
+    def __init__(
+        self, kin: KinematicModel, frame: str, weights: np.ndarray, gain: float, name: str = ""
+    ) -> None:
+        self.name = name or f"frame:{frame}"
+        self.frame = frame
+        self.fid = kin.frame_id(frame)
+        self.gain = float(gain)
+        self.set_weights(weights)
+        M = kin.placement(self.fid)
+        self.p_target = M.translation.copy()
+        self.R_target = M.rotation.copy()
+        self.v_target = np.zeros(6)
+
+    def set_weights(self, weights: np.ndarray) -> None:
+        w = np.asarray(weights, dtype=float).reshape(6)
+        self.weights = w
+        self._sel = np.flatnonzero(w > 0.0)
+        self._w = w[self._sel]
+
+    def set_target(self, p: np.ndarray, R: np.ndarray, v: np.ndarray | None = None) -> None:
+        self.p_target = np.asarray(p, dtype=float)
+        self.R_target = np.asarray(R, dtype=float)
+        if v is not None:
+            self.v_target = np.asarray(v, dtype=float)
+
+    def error(self, kin: KinematicModel) -> np.ndarray:
+        return frame_error(kin, self.fid, self.p_target, self.R_target)
+
+    def rows(self, kin: KinematicModel) -> tuple[np.ndarray, np.ndarray]:
+        sel = self._sel
+        J = kin.jacobian(self.fid)
+        b = self.v_target + self.gain * self.error(kin)
+        w = self._w
+        return J[sel] * w[:, None], b[sel] * w
+
+
+class ComTask(Task):
+    """CoM tracking, eq 3.10 with the eq 3.9 law: ẋ_CoM = ẋ_target + K (x_target - x_CoM).
+
+    ``weights`` (3,) per world axis; the desired velocity of the last call is kept
+    in :attr:`desired_velocity` for the residual D of eq 3.13.
+    """
+
+    def __init__(self, kin: KinematicModel, weights: np.ndarray, gain: float, name: str = "com") -> None:
+        self.name = name
+        self.gain = float(gain)
+        self.weights = np.asarray(weights, dtype=float).reshape(3)
+        self.target = kin.com.copy()
+        self.v_target = np.zeros(3)
+        self.desired_velocity = np.zeros(3)
+
+    def rows(self, kin: KinematicModel) -> tuple[np.ndarray, np.ndarray]:
+        self.desired_velocity = self.v_target + self.gain * (self.target - kin.com)
+        w = self.weights
+        return kin.J_com * w[:, None], self.desired_velocity * w
+
+
+class JointTask(Task):
+    """Joint-space task of eq 3.11 on the actuated joints.
+
+    ``A_Jnt = w_mnp S + w_prev S``, ``b_Jnt = w_mnp ∇f(q) + w_prev q̇*_prev`` with
+    ``w_mnp + w_prev = 1`` (thesis). S selects the actuated joints (not the base).
+    ``gradient`` returns ∇f for the current configuration (see manipulability).
+    """
+
+    def __init__(
+        self,
+        kin: KinematicModel,
+        weight: float,
+        w_mnp: float,
+        gradient: Callable[[KinematicModel], np.ndarray] | None,
+        name: str = "joint",
+    ) -> None:
+        if not 0.0 <= w_mnp <= 1.0:
+            raise ValueError(f"w_mnp must lie in [0, 1] (w_mnp + w_prev = 1), got {w_mnp}")
+        self.name = name
+        self.weight = float(weight)
+        self.w_mnp = float(w_mnp)
+        self.w_prev = 1.0 - self.w_mnp
+        self.gradient = gradient
+        self.dq_prev = np.zeros(kin.nv)
+        n = kin.nv - 6
+        S = np.zeros((n, kin.nv))
+        S[:, 6:] = np.eye(n)
+        S.setflags(write=False)
+        self._S = S
+
+    def rows(self, kin: KinematicModel) -> tuple[np.ndarray, np.ndarray]:
+        b = self.w_prev * self.dq_prev[6:]
+        if self.gradient is not None and self.w_mnp > 0.0:
+            b = b + self.w_mnp * self.gradient(kin)[6:]
+        return self._S * self.weight, b * self.weight
+
+
+class PostureTask(Task):
+    """Drive actuated joints toward ``q_ref`` (rad) with gain K (1/s); used by TS5 (home)."""
+
+    def __init__(
+        self, kin: KinematicModel, q_ref: np.ndarray, weight: float, gain: float, name: str = "posture"
+    ):
+        self.name = name
+        self.weight = float(weight)
+        self.gain = float(gain)
+        self.q_ref = np.asarray(q_ref, dtype=float)
+        n = kin.nv - 6
+        self._S = np.zeros((n, kin.nv))
+        self._S[:, 6:] = np.eye(n)
+        self._S.setflags(write=False)
+
+    def rows(self, kin: KinematicModel) -> tuple[np.ndarray, np.ndarray]:
+        err = self.q_ref[7:] - kin.q[7:]
+        return self._S * self.weight, self.gain * err * self.weight

@@ -1,0 +1,530 @@
+"""Generic URDF clean-up for pinocchio and MuJoCo (no robot-specific code here).
+
+:class:`Urdf` wraps an ``xml.etree`` tree and applies the repairs every model
+needs. Each repair appends a line to :attr:`Urdf.log` so the processing of a
+robot can be reviewed.
+
+Repairs:
+
+* **dummy root** (:meth:`remove_dummy_root`): a massless root link without
+  collision geometry, fixed to exactly one child (``base`` → ``trunk`` in
+  b1-z1, ``world`` → ``link00`` in z1), is removed so the real body becomes the
+  root. Pinocchio's free-flyer body and MuJoCo's free-joint body are then the
+  same body.
+* **massless parent** (:meth:`absorb_inertial_leaves`): a massless link whose
+  inertia lives in a fixed, geometry-free leaf child (ANYmal ``base`` /
+  ``base_inertia``) receives that inertia and the child is removed.
+* **name collisions** (:meth:`fix_name_collisions`): a joint named like a link
+  (``gripperStator`` in z1) is renamed ``<name>_joint``; pinocchio would
+  otherwise have two frames with one name.
+* **inertias** (:meth:`repair_inertias`): a zero mass inertial is removed (legal
+  only for fixed links); a non positive-definite tensor or one violating the
+  triangle inequality is replaced by the nearest valid principal moments.
+* **meshes** (:meth:`drop_mesh_visuals`, :meth:`mesh_collisions_to_primitives`):
+  visual meshes are dropped; a collision STL becomes its axis-aligned bounding
+  box in the mesh frame; a collision mesh MuJoCo cannot read (``.dae``) becomes
+  the solid box with the link's mass and principal inertia (``a² = 6 (I₂ + I₃ -
+  I₁) / m`` etc.), centred at the centre of mass along the principal axes. Hollow
+  links give boxes smaller than the shell, which is fine for floor contacts.
+* **limits** (:meth:`normalise_limits`): ``continuous`` joints, revolute joints
+  without ``lower``/``upper`` and ranges wider than one turn become revolute
+  ±π (a teleoperated joint never needs more than one turn).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from robots.errors import RobotDataError
+from robots.package_data import resolve_uri
+
+#: Links lighter than this (kg) count as massless (URDF placeholders use 1e-6).
+MASSLESS_KG = 1e-4
+_MOVING_TYPES = ("revolute", "continuous")
+
+
+@dataclass(frozen=True)
+class UrdfJoint:
+    """An actuated URDF joint as read from ``<limit>``."""
+
+    name: str
+    lower: float
+    upper: float
+    velocity: float
+    effort: float
+
+
+# --------------------------------------------------------------------------- geometry helpers
+
+
+def rpy_to_matrix(rpy: Iterable[float]) -> np.ndarray:
+    """URDF fixed-axis roll-pitch-yaw: ``R = Rz(yaw) Ry(pitch) Rx(roll)``."""
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def matrix_to_rpy(R: np.ndarray) -> tuple[float, float, float]:
+    """Inverse of :func:`rpy_to_matrix` (pitch in [-π/2, π/2])."""
+    pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
+    if abs(math.cos(pitch)) < 1e-9:  # gimbal lock: put everything in yaw
+        return 0.0, pitch, math.atan2(-R[0, 1], R[1, 1])
+    return math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])
+
+
+def _floats(text: str | None, n: int = 3, default: float = 0.0) -> np.ndarray:
+    if text is None:
+        return np.full(n, default)
+    vals = [float(v) for v in text.split()]
+    if len(vals) != n:
+        raise RobotDataError(f"expected {n} numbers, got {text!r}")
+    return np.array(vals)
+
+
+def _fmt(values: Iterable[float]) -> str:
+    return " ".join(repr(float(v)) for v in values)  # shortest exact round trip
+
+
+def read_origin(elem: ET.Element) -> tuple[np.ndarray, np.ndarray]:
+    """``(xyz, R)`` of the ``<origin>`` child of ``elem`` (identity when absent)."""
+    o = elem.find("origin")
+    if o is None:
+        return np.zeros(3), np.eye(3)
+    return _floats(o.get("xyz")), rpy_to_matrix(_floats(o.get("rpy")))
+
+
+def write_origin(elem: ET.Element, xyz: Iterable[float], R: np.ndarray | None = None) -> None:
+    o = elem.find("origin")
+    if o is None:
+        o = ET.Element("origin")
+        elem.insert(0, o)
+    o.set("xyz", _fmt(xyz))
+    o.set("rpy", _fmt(matrix_to_rpy(R) if R is not None else (0.0, 0.0, 0.0)))
+
+
+def load_stl_vertices(path: Path) -> np.ndarray:
+    """Vertices (N x 3) of a binary or ASCII STL file."""
+    data = path.read_bytes()
+    if data[:5] == b"solid" and b"facet" in data[:512]:
+        rows = [line.split()[1:4] for line in data.decode(errors="replace").splitlines() if "vertex" in line]
+        return np.array(rows, dtype=float)
+    n = int(np.frombuffer(data, np.uint32, 1, 80)[0])
+    rec = np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
+    return np.frombuffer(data, rec, n, 84)["v"].reshape(-1, 3).astype(float)
+
+
+def _read_inertia(inertial: ET.Element) -> tuple[float, np.ndarray, np.ndarray]:
+    """``(mass, com, inertia)`` of an ``<inertial>``; inertia (3x3) about the com, link axes."""
+    mass_el = inertial.find("mass")
+    mass = float(mass_el.get("value", 0.0)) if mass_el is not None else 0.0
+    com, R = read_origin(inertial)
+    a = inertial.find("inertia")
+    g = (lambda k: float(a.get(k, 0.0))) if a is not None else (lambda k: 0.0)
+    I_local = np.array(
+        [
+            [g("ixx"), g("ixy"), g("ixz")],
+            [g("ixy"), g("iyy"), g("iyz")],
+            [g("ixz"), g("iyz"), g("izz")],
+        ]
+    )
+    return mass, com, R @ I_local @ R.T
+
+
+def _write_inertia(inertial: ET.Element, mass: float, com: np.ndarray, inertia: np.ndarray) -> None:
+    for child in list(inertial):
+        inertial.remove(child)
+    ET.SubElement(inertial, "origin", xyz=_fmt(com), rpy="0 0 0")
+    ET.SubElement(inertial, "mass", value=repr(float(mass)))
+    keys = {"ixx": (0, 0), "ixy": (0, 1), "ixz": (0, 2), "iyy": (1, 1), "iyz": (1, 2), "izz": (2, 2)}
+    ET.SubElement(inertial, "inertia", {k: repr(float(inertia[i, j])) for k, (i, j) in keys.items()})
+
+
+def inertia_is_valid(inertia: np.ndarray) -> bool:
+    """Positive definite and satisfying the triangle inequality ``Iₐ + I_b ≥ I_c``."""
+    e = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+    return bool(e[0] > 0.0 and e[0] + e[1] >= e[2] * (1.0 - 1e-9))
+
+
+def equivalent_box(mass: float, inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Solid box with mass ``mass`` and inertia ``inertia``: ``(size xyz, R principal axes)``."""
+    e, V = np.linalg.eigh(0.5 * (inertia + inertia.T))
+    if np.linalg.det(V) < 0:
+        V[:, 2] = -V[:, 2]
+    s = 6.0 / max(mass, 1e-9)
+    sq = np.array([e[1] + e[2] - e[0], e[0] + e[2] - e[1], e[0] + e[1] - e[2]]) * s
+    return np.sqrt(np.clip(sq, 1e-6, None)), V
+
+
+# --------------------------------------------------------------------------- the tree
+
+
+class Urdf:
+    """A mutable URDF tree with the repairs listed in the module docstring."""
+
+    def __init__(self, root: ET.Element, source: str = "<string>") -> None:
+        if root.tag != "robot":
+            raise RobotDataError(f"{source}: root element is <{root.tag}>, expected <robot>")
+        self.root = root
+        self.source = source
+        self.log: list[str] = []
+
+    @classmethod
+    def from_file(cls, path: Path) -> Urdf:
+        return cls(ET.parse(path).getroot(), str(path))
+
+    def to_xml(self) -> str:
+        tree = copy.deepcopy(self.root)
+        ET.indent(tree, space="  ")
+        return '<?xml version="1.0"?>\n' + ET.tostring(tree, encoding="unicode") + "\n"
+
+    # ---------------------------------------------------------------- queries
+
+    def links(self) -> dict[str, ET.Element]:
+        return {e.get("name", ""): e for e in self.root.findall("link")}
+
+    def joints(self) -> dict[str, ET.Element]:
+        return {e.get("name", ""): e for e in self.root.findall("joint")}
+
+    def link(self, name: str) -> ET.Element:
+        links = self.links()
+        if name not in links:
+            raise RobotDataError(f"{self.source}: no link {name!r}; links: {sorted(links)}")
+        return links[name]
+
+    def parent_joint(self, link: str) -> ET.Element | None:
+        for j in self.root.findall("joint"):
+            if j.find("child").get("link") == link:
+                return j
+        return None
+
+    def child_joints(self, link: str) -> list[ET.Element]:
+        return [j for j in self.root.findall("joint") if j.find("parent").get("link") == link]
+
+    def root_link(self) -> str:
+        children = {j.find("child").get("link") for j in self.root.findall("joint")}
+        roots = [n for n in self.links() if n not in children]
+        if len(roots) != 1:
+            raise RobotDataError(f"{self.source}: expected one root link, found {roots}")
+        return roots[0]
+
+    def mass(self, link: str) -> float:
+        inertial = self.link(link).find("inertial")
+        return _read_inertia(inertial)[0] if inertial is not None else 0.0
+
+    def fixed_pose(self, link: str, ancestor: str) -> tuple[np.ndarray, np.ndarray]:
+        """``(p, R)`` of ``link`` in ``ancestor`` through fixed joints only."""
+        p, R = np.zeros(3), np.eye(3)
+        name = link
+        while name != ancestor:
+            j = self.parent_joint(name)
+            if j is None or j.get("type") != "fixed":
+                raise RobotDataError(f"{self.source}: {link!r} is not rigidly attached to {ancestor!r}")
+            jp, jR = read_origin(j)
+            p, R = jp + jR @ p, jR @ R
+            name = j.find("parent").get("link")
+        return p, R
+
+    def actuated_joints(self) -> list[UrdfJoint]:
+        """Non-fixed joints in file order with their ``<limit>`` values."""
+        out = []
+        for j in self.root.findall("joint"):
+            if j.get("type") == "fixed":
+                continue
+            if j.get("type") not in _MOVING_TYPES:
+                raise RobotDataError(
+                    f"{self.source}: joint {j.get('name')!r} type {j.get('type')!r} unsupported"
+                )
+            lim = j.find("limit")
+            if lim is None or lim.get("effort") is None or lim.get("velocity") is None:
+                raise RobotDataError(f"{self.source}: joint {j.get('name')!r} lacks effort/velocity limits")
+            out.append(
+                UrdfJoint(
+                    j.get("name", ""),
+                    float(lim.get("lower", "nan")),
+                    float(lim.get("upper", "nan")),
+                    float(lim.get("velocity")),
+                    float(lim.get("effort")),
+                )
+            )
+        return out
+
+    # ---------------------------------------------------------------- repairs
+
+    def strip_tags(self, tags: Iterable[str] = ("transmission", "gazebo", "mujoco")) -> None:
+        for tag in tags:
+            for e in self.root.findall(tag):
+                self.root.remove(e)
+
+    def drop_mesh_visuals(self) -> None:
+        n = 0
+        for link in self.root.findall("link"):
+            for v in link.findall("visual"):
+                if v.find("geometry/mesh") is not None:
+                    link.remove(v)
+                    n += 1
+        used = {m.get("name") for v in self.root.iter("visual") for m in v.findall("material")}
+        for m in self.root.findall("material"):  # top-level definitions no visual refers to
+            if m.get("name") not in used:
+                self.root.remove(m)
+        if n:
+            self.log.append(f"dropped {n} visual meshes")
+
+    def remove_dummy_root(self) -> None:
+        """Remove massless, collision-free roots fixed to a single child (repeatedly)."""
+        while True:
+            root = self.root_link()
+            link = self.link(root)
+            children = self.child_joints(root)
+            if (
+                self.mass(root) >= MASSLESS_KG
+                or link.find("collision") is not None
+                or len(children) != 1
+                or children[0].get("type") != "fixed"
+            ):
+                return
+            child = children[0].find("child").get("link")
+            self.root.remove(link)
+            self.root.remove(children[0])
+            self.log.append(
+                f"removed dummy root link {root!r} (fixed joint {children[0].get('name')!r}); "
+                f"root is {child!r}"
+            )
+
+    def absorb_inertial_leaves(self) -> None:
+        """Move the inertia of geometry-free fixed leaves into their massless parent."""
+        for j in list(self.root.findall("joint")):
+            if j.get("type") != "fixed":
+                continue
+            parent, child = j.find("parent").get("link"), j.find("child").get("link")
+            child_el = self.link(child)
+            if (
+                self.mass(parent) >= MASSLESS_KG
+                or self.child_joints(child)
+                or child_el.find("collision") is not None
+                or child_el.find("visual") is not None
+                or child_el.find("inertial") is None
+            ):
+                continue
+            m, com, inertia = _read_inertia(child_el.find("inertial"))
+            p, R = read_origin(j)
+            parent_el = self.link(parent)
+            inertial = parent_el.find("inertial")
+            if inertial is None:
+                inertial = ET.SubElement(parent_el, "inertial")
+            _write_inertia(inertial, m, p + R @ com, R @ inertia @ R.T)
+            self.root.remove(child_el)
+            self.root.remove(j)
+            self.log.append(f"moved inertia of {child!r} ({m:.3f} kg) into massless parent {parent!r}")
+
+    def fix_name_collisions(self) -> None:
+        """Rename joints that share a name with a link to ``<name>_joint``."""
+        link_names = set(self.links())
+        joint_names = [j.get("name") for j in self.root.findall("joint")]
+        if len(set(joint_names)) != len(joint_names) or len(link_names) != len(self.root.findall("link")):
+            raise RobotDataError(f"{self.source}: duplicate link or joint names")
+        for j in self.root.findall("joint"):
+            name = j.get("name")
+            if name in link_names:
+                new = f"{name}_joint"
+                while new in link_names or new in joint_names:
+                    new += "_"
+                j.set("name", new)
+                joint_names.append(new)
+                self.log.append(f"renamed joint {name!r} -> {new!r} (same name as a link)")
+
+    def repair_inertias(self) -> None:
+        for link in self.root.findall("link"):
+            inertial = link.find("inertial")
+            if inertial is None:
+                continue
+            name = link.get("name")
+            m, com, inertia = _read_inertia(inertial)
+            if m <= 0.0:
+                pj = self.parent_joint(name)
+                if pj is not None and pj.get("type") != "fixed":
+                    raise RobotDataError(f"{self.source}: moving link {name!r} has zero mass")
+                link.remove(inertial)
+                self.log.append(f"removed zero-mass inertial of {name!r}")
+            elif not inertia_is_valid(inertia):
+                e, V = np.linalg.eigh(0.5 * (inertia + inertia.T))
+                e = np.maximum(e, 1e-9)
+                e[0] = max(e[0], e[2] - e[1])  # triangle inequality
+                _write_inertia(inertial, m, com, V @ np.diag(e) @ V.T)
+                self.log.append(f"repaired invalid inertia of {name!r}")
+
+    def normalise_limits(self, overrides: Mapping[str, tuple[float, float]] | None = None) -> None:
+        """Continuous / missing / wider-than-one-turn limits → ±π; then apply ``overrides``."""
+        overrides = dict(overrides or {})
+        joints = self.joints()
+        for name in overrides:
+            if name not in joints:
+                raise RobotDataError(f"{self.source}: limit override for unknown joint {name!r}")
+        for name, j in joints.items():
+            if j.get("type") not in ("revolute", "continuous"):
+                continue
+            lim = j.find("limit")
+            if lim is None:
+                lim = ET.SubElement(j, "limit")
+            lo, hi = float(lim.get("lower", "nan")), float(lim.get("upper", "nan"))
+            reason = None
+            if j.get("type") == "continuous" or not (math.isfinite(lo) and math.isfinite(hi)):
+                reason = f"{j.get('type')} joint without limits"
+            elif hi - lo > 2.0 * math.pi + 1e-6:
+                reason = f"range [{lo:g}, {hi:g}] wider than one turn"
+            if reason:
+                lo, hi = -math.pi, math.pi
+                self.log.append(f"{name}: {reason} -> [-pi, pi]")
+            if name in overrides:
+                lo, hi = overrides[name]
+                self.log.append(f"{name}: limits overridden -> [{lo:g}, {hi:g}]")
+            if not lo < hi:
+                raise RobotDataError(f"{self.source}: joint {name!r} has empty range [{lo}, {hi}]")
+            j.set("type", "revolute")
+            lim.set("lower", repr(float(lo)))
+            lim.set("upper", repr(float(hi)))
+
+    def foot_sphere(self, link: str) -> tuple[np.ndarray, float]:
+        """Centre (link frame) and radius of the sole sphere of foot ``link``.
+
+        A sphere collision is used as is. A mesh foot (Go2) becomes a sphere
+        centred at the link origin whose radius reaches the lowest mesh vertex
+        (the sole), replacing the mesh.
+        """
+        link_el = self.link(link)
+        for col in link_el.findall("collision"):
+            s = col.find("geometry/sphere")
+            if s is not None:
+                return read_origin(col)[0], float(s.get("radius"))
+        for col in link_el.findall("collision"):
+            mesh = col.find("geometry/mesh")
+            if mesh is None:
+                continue
+            v = self._mesh_vertices_in_link(col, mesh)
+            radius = float(-v[:, 2].min())
+            if radius <= 0.0:
+                raise RobotDataError(f"{self.source}: foot mesh of {link!r} lies above the link origin")
+            for c in link_el.findall("collision"):
+                link_el.remove(c)
+            new = ET.SubElement(link_el, "collision")
+            ET.SubElement(new, "origin", xyz="0 0 0", rpy="0 0 0")
+            ET.SubElement(ET.SubElement(new, "geometry"), "sphere", radius=repr(radius))
+            self.log.append(
+                f"foot {link!r}: mesh -> sphere r={radius:.4f} m at the link origin (lowest vertex)"
+            )
+            return np.zeros(3), radius
+        raise RobotDataError(f"{self.source}: foot link {link!r} has no sphere or mesh collision")
+
+    def _mesh_vertices_in_link(self, col: ET.Element, mesh: ET.Element) -> np.ndarray:
+        path = resolve_uri(mesh.get("filename", ""))
+        if path.suffix.lower() != ".stl":
+            raise RobotDataError(f"{self.source}: cannot read vertices of {path.name}")
+        if not path.is_file():
+            raise RobotDataError(f"{self.source}: mesh file missing: {path}")
+        v = load_stl_vertices(path) * _floats(mesh.get("scale"), default=1.0)
+        p, R = read_origin(col)
+        return v @ R.T + p
+
+    def mesh_collisions_to_primitives(self) -> None:
+        """STL → bounding box in the mesh frame; other meshes → inertia-equivalent box (one per link)."""
+        for link_el in self.root.findall("link"):
+            name = link_el.get("name")
+            unreadable = False
+            for col in link_el.findall("collision"):
+                mesh = col.find("geometry/mesh")
+                if mesh is None:
+                    continue
+                path = resolve_uri(mesh.get("filename", ""))
+                link_el.remove(col)
+                if path.suffix.lower() == ".stl" and path.is_file():
+                    v = load_stl_vertices(path) * _floats(mesh.get("scale"), default=1.0)
+                    lo, hi = v.min(0), v.max(0)
+                    p, R = read_origin(col)
+                    self._add_box(link_el, p + R @ (0.5 * (lo + hi)), R, hi - lo)
+                    self.log.append(f"{name}: collision {path.name} -> bounding box {_fmt(hi - lo)}")
+                else:
+                    unreadable = True
+            if unreadable:
+                inertial = link_el.find("inertial")
+                if inertial is None:
+                    self.log.append(f"{name}: dropped unreadable collision mesh (no inertia to size a box)")
+                    continue
+                m, com, inertia = _read_inertia(inertial)
+                size, R = equivalent_box(m, inertia)
+                self._add_box(link_el, com, R, size)
+                self.log.append(f"{name}: unreadable collision mesh -> inertia-equivalent box {_fmt(size)}")
+
+    @staticmethod
+    def _add_box(link_el: ET.Element, p: np.ndarray, R: np.ndarray, size: np.ndarray) -> None:
+        col = ET.SubElement(link_el, "collision")
+        write_origin(col, p, R)
+        ET.SubElement(ET.SubElement(col, "geometry"), "box", size=_fmt(size))
+
+    # ---------------------------------------------------------------- composition
+
+    def add_frame(
+        self, name: str, parent: str, xyz: Iterable[float], rpy: Iterable[float] = (0.0, 0.0, 0.0)
+    ) -> None:
+        """Add a massless link ``name`` fixed to ``parent`` by joint ``<name>_joint``."""
+        self.link(parent)
+        if name in self.links() or f"{name}_joint" in self.joints():
+            raise RobotDataError(f"{self.source}: frame {name!r} already exists")
+        ET.SubElement(self.root, "link", name=name)
+        j = ET.SubElement(self.root, "joint", name=f"{name}_joint", type="fixed")
+        ET.SubElement(j, "origin", xyz=_fmt(xyz), rpy=_fmt(rpy))
+        ET.SubElement(j, "parent", link=parent)
+        ET.SubElement(j, "child", link=name)
+
+    def attach(
+        self,
+        other: Urdf,
+        parent: str,
+        joint_name: str,
+        xyz: Iterable[float],
+        rpy: Iterable[float] = (0.0, 0.0, 0.0),
+        prefix: str = "",
+    ) -> None:
+        """Mount ``other`` (its root link) on ``parent`` with a fixed joint.
+
+        Names are kept; only names colliding with this tree get ``prefix``
+        (a collision with an empty prefix is an error).
+        """
+        self.link(parent)
+        taken = set(self.links()) | set(self.joints()) | {joint_name}
+        clashes = (set(other.links()) | set(other.joints())) & taken
+        if clashes and not prefix:
+            raise RobotDataError(f"attaching {other.source}: names collide {sorted(clashes)}; give a prefix")
+
+        def rename(n: str) -> str:
+            return prefix + n if n in clashes else n
+
+        for e in other.root:
+            e = copy.deepcopy(e)
+            if e.tag == "material" and e.get("name") in {
+                m.get("name") for m in self.root.findall("material")
+            }:
+                continue
+            if e.tag in ("link", "joint"):
+                e.set("name", rename(e.get("name")))
+            if e.tag == "joint":
+                for tag in ("parent", "child"):
+                    e.find(tag).set("link", rename(e.find(tag).get("link")))
+            self.root.append(e)
+        j = ET.SubElement(self.root, "joint", name=joint_name, type="fixed")
+        ET.SubElement(j, "origin", xyz=_fmt(xyz), rpy=_fmt(rpy))
+        ET.SubElement(j, "parent", link=parent)
+        ET.SubElement(j, "child", link=rename(other.root_link()))
+        self.log.extend(f"[{Path(other.source).name}] {line}" for line in other.log)
+        self.log.append(f"mounted {Path(other.source).name} on {parent!r} at {_fmt(xyz)} by {joint_name!r}")
