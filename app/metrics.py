@@ -110,6 +110,7 @@ class ReplayMetrics:
     stance_drift_max: float = 0.0
     stance_drift_by_strategy: dict[str, float] = field(default_factory=dict)
     halted_ee_drift_max: float = 0.0
+    halted_ee_by_strategy: dict[str, float] = field(default_factory=dict)
     com_margin_min: float = float("inf")
     min_manipulability: float = float("inf")
     _foot_latch: dict[str, tuple[float, np.ndarray | None]] = field(default_factory=dict)
@@ -184,9 +185,9 @@ class ReplayMetrics:
                 if t - t0 >= SETTLE_S:
                     self._ee_latch = (t0, fr.ee.copy())
             else:
-                self.halted_ee_drift_max = max(
-                    self.halted_ee_drift_max, float(np.linalg.norm(fr.ee - p0)) * 1e3
-                )
+                d = float(np.linalg.norm(fr.ee - p0)) * 1e3
+                self.halted_ee_drift_max = max(self.halted_ee_drift_max, d)
+                self.halted_ee_by_strategy[name] = max(self.halted_ee_by_strategy.get(name, 0.0), d)
         else:
             self._ee_latch = None
 
@@ -206,7 +207,10 @@ class ReplayMetrics:
                 "max": self.stance_drift_max,
                 "by_strategy": dict(sorted(self.stance_drift_by_strategy.items())),
             },
-            "halted_ee_drift_mm": {"max": self.halted_ee_drift_max},
+            "halted_ee_drift_mm": {
+                "max": self.halted_ee_drift_max,
+                "by_strategy": dict(sorted(self.halted_ee_by_strategy.items())),
+            },
             "com_margin_mm": {"min": self.com_margin_min if np.isfinite(self.com_margin_min) else None},
             "tick_us": {"median": tick["median"], "p99": tick["p99"]},
             "qp_solve_us": {"median": qp["median"], "p99": qp["p99"]},

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from contextlib import nullcontext
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -70,8 +71,13 @@ def _count_dropouts(valid: list[bool], period_s: float, timeout_s: float) -> int
     return drops
 
 
-def run_replay(cfg: ReplayConfig) -> dict:
-    """Run the replay; returns the report dict. Raises ReplayError for undrivable clips."""
+def run_replay(
+    cfg: ReplayConfig, observer: Callable[[float, TeleopController, MujocoSim], None] | None = None
+) -> dict:
+    """Run the replay; returns the report dict. Raises ReplayError for undrivable clips.
+
+    ``observer(t, controller, sim)`` is called after every tick (tests, debugging, viewers).
+    """
     if cfg.controller not in ("wbc", "direct"):
         raise ReplayError(f"--controller must be 'wbc' or 'direct', got {cfg.controller!r}")
     if cfg.speed <= 0:
@@ -105,6 +111,8 @@ def run_replay(cfg: ReplayConfig) -> dict:
             cmd = ctl.step(t, frame, sim.state())
             sim.apply(cmd, dt)
             metrics.update(t + dt, sim.pin_configuration(), sim.joint_velocities(), dt)
+            if observer is not None:
+                observer(t + dt, ctl, sim)
         wall = time.perf_counter() - wall0
     report = {
         "robot": desc.name,

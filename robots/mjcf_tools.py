@@ -5,7 +5,7 @@ the massless frames (``ee``, ``camera``, foot centres), stays a MuJoCo body of
 the same name, and with ``discardvisual="true"``. Then:
 
 * a free joint ``root_joint`` (pinocchio's name for its free flyer) on the base body;
-* ``option``: timestep 1 ms, ``implicitfast`` integrator;
+* ``option``: timestep 1 ms, ``implicitfast`` integrator, elliptic cones, impratio 10;
 * floor plane ``floor`` (friction 1.0, contype 1, conaffinity 1); robot geoms get
   contype 2 / conaffinity 1, so they touch the floor and anything else with
   contype 1 but never each other (self-collision off);
@@ -85,6 +85,11 @@ def build_mjcf(
     spec.modelname = model_name
     spec.option.timestep = TIMESTEP_S
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    # Elliptic friction cones with a high impratio: MuJoCo's default soft pyramidal
+    # friction lets loaded feet creep ~1 cm per body shift, which is not what rubber
+    # feet on a floor do (MuJoCo's docs recommend this for legged robots).
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = 10.0
 
     base = _body(spec, base_body)
     if base.parent.name != "world":

@@ -29,15 +29,19 @@ CRAWL_SEQUENCE: tuple[str, ...] = ("RL", "FL", "RR", "FR")
 class CrawlConfig:
     """Static crawl timing and geometry.
 
-    shift_s: CoM shift duration before each lift-off, s. swing_s: swing duration, s.
+    shift_s: shortest CoM shift before a lift-off, s; longer shifts take distance / shift_speed (m/s).
+    swing_s: swing duration, s. probe_speed, probe_depth: touchdown search below the planned foothold.
     com_margin: how deep inside the next support triangle the CoM goes before lift-off, m.
     step_height: swing apex above the stance height, m. max_speed: |v_xy| cap, m/s.
     max_yaw_rate: rad/s. max_step: cap on one foot's displacement per swing, m.
     """
 
-    shift_s: float = 1.2
+    shift_s: float = 0.8
+    shift_speed: float = 0.08
     swing_s: float = 0.7
-    com_margin: float = 0.06
+    com_margin: float = 0.05
+    probe_speed: float = 0.1
+    probe_depth: float = 0.04
     step_height: float = 0.07
     max_speed: float = 0.08
     max_yaw_rate: float = 0.2
@@ -96,6 +100,8 @@ class StaticCrawl:
     _goal: np.ndarray | None = None
     _com_from: np.ndarray | None = None
     _com_goal: np.ndarray | None = None
+    _shift_T: float = 0.0
+    _probe: float = 0.0
     cycles_done: int = 0
     legs_done: int = 0
 
@@ -114,8 +120,22 @@ class StaticCrawl:
         """True between legs (all four feet down, about to shift): a safe place to stop."""
         return self.phase == "shift" and self.t_phase == 0.0
 
-    def step(self, dt: float, v_cmd_xy: np.ndarray, yaw_rate: float, com_xy: np.ndarray) -> CrawlReference:
-        """Advance by dt (s) with body-frame velocity command (m/s) and yaw rate (rad/s)."""
+    def step(
+        self,
+        dt: float,
+        v_cmd_xy: np.ndarray,
+        yaw_rate: float,
+        com_xy: np.ndarray,
+        swing_contact: bool | None = None,
+    ) -> CrawlReference:
+        """Advance by dt (s) with body-frame velocity command (m/s) and yaw rate (rad/s).
+
+        ``swing_contact``: the measured contact of the swinging foot, if known. At the
+        end of the swing a foot that has not touched the ground keeps descending at
+        ``probe_speed`` (up to ``probe_depth``) before it is declared down: a foot
+        latched in the air would leave the robot on three legs while the WBC
+        believes it stands on four.
+        """
         cfg = self.config
         v = np.asarray(v_cmd_xy, dtype=float)
         speed = float(np.linalg.norm(v))
@@ -131,13 +151,16 @@ class StaticCrawl:
             if self.t_phase == 0.0:
                 self._com_from = np.array(com_xy[:2], dtype=float)
                 self._com_goal = shift_target(self._com_from, self.support_triangle(foot), cfg.com_margin)
-            s = _smooth(self.t_phase / cfg.shift_s)
+                dist = float(np.linalg.norm(self._com_goal - self._com_from))
+                self._shift_T = max(cfg.shift_s, dist / cfg.shift_speed)
+                self._probe = 0.0
+            s = _smooth(self.t_phase / self._shift_T)
             com = (1 - s) * self._com_from + s * self._com_goal
             self.t_phase += dt
             ref = CrawlReference(
                 "shift", None, None, None, stance_all, com, self.base_xy.copy(), self.base_yaw
             )
-            if self.t_phase >= cfg.shift_s:
+            if self.t_phase >= self._shift_T:
                 self.phase, self.t_phase = "swing", 0.0
                 self._start = self.feet[foot].copy()
                 self._goal = self._foothold(foot, v, wz)
@@ -153,8 +176,16 @@ class StaticCrawl:
         vel[2] += cfg.step_height * np.pi * np.cos(np.pi * s) / cfg.swing_s
         stance = tuple(k for k in self.feet if k != foot)
         com = self._com_goal
+        if s >= 1.0 and swing_contact is False and self._probe < cfg.probe_depth:
+            self._probe += cfg.probe_speed * dt
+            p = self._goal.copy()
+            p[2] -= self._probe
+            vel = np.array([0.0, 0.0, -cfg.probe_speed])
+            return CrawlReference("swing", foot, p, vel, stance, com, self.base_xy.copy(), self.base_yaw)
         if s >= 1.0:
             touchdown = True
+            self._goal[2] -= self._probe
+            p = self._goal.copy()
             self.feet[foot] = self._goal.copy()
             self.phase, self.t_phase = "shift", 0.0
             self.leg_index += 1

@@ -54,6 +54,11 @@ class TeleopConfig:
     settle_speed: float = 0.03  # m/s, measured base horizontal speed
     # Fraction of the IK-vs-measured base pose error removed per tick (0 = open
     # loop as in the thesis; see TeleopController._base_feedback).
+    # Stance-foot halts act on the sphere's contact point (rolling, no slip) rather
+    # than its centre; see HaltConstraint.rolling_radius.
+    rolling_feet: bool = False
+    w_foot_orientation: float = 0.3
+    halt_feet_at_measured: bool = True
     base_feedback: float = 1.0
     # TS4: hand offset -> body velocity
     ts4_velocity_gain: float = 1.0  # (m/s) per m of hand offset

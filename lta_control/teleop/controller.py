@@ -102,13 +102,23 @@ class TeleopController:
         self.qp_solve_us = 0.0
         self.tick_us = 0.0
         self.measured: MeasuredState | None = None
+        self._foot_orientation = True
+        self.measured_feet: dict[str, np.ndarray] | None = None
+        self.measured_com: np.ndarray | None = None
+        self._q_meas = pin.neutral(self.kin.model)
+        self._meas_data = self.kin.model.createData()
         self.reset_problem(self.stance)
 
     # -- problem building blocks (used by strategies) ------------------------------
-    def reset_problem(self, stance: tuple[str, ...]) -> None:
-        """Fresh QP: joint task (eq 3.11), halted stance feet, CoM polygon (eq 3.7)."""
+    def reset_problem(self, stance: tuple[str, ...], foot_orientation: bool = True) -> None:
+        """Fresh QP: joint task (eq 3.11), halted stance feet, CoM polygon (eq 3.7).
+
+        ``foot_orientation``: add the low-weight stance-shank orientation holds (not
+        while crawling: a swing leg lands with whatever shank angle the step left).
+        """
         self.ik.clear()
         self.targets = {}
+        self._foot_orientation = foot_orientation
         if self.wbc:
             self.ik.add_task(self.joint_task)
             self.stance = ()
@@ -134,11 +144,31 @@ class TeleopController:
         for k in self.stance:
             if k not in stance:
                 self.ik.remove_constraint(f"halt:{k}")
+                self.ik.remove_task(f"foot_ori:{k}")
         for k in stance:
             if k not in self.stance or f"halt:{k}" not in self.ik.constraints:
                 self.ik.add_constraint(
-                    HaltConstraint(self.kin, self.desc.foot_frames[k], POS, name=f"halt:{k}")
+                    HaltConstraint(
+                        self.kin,
+                        self.desc.foot_frames[k],
+                        POS,
+                        name=f"halt:{k}",
+                        rolling_radius=self.desc.foot_radius if self.config.rolling_feet else 0.0,
+                    )
                 )
+                if self.config.w_foot_orientation > 0.0 and self._foot_orientation:
+                    # Low-weight shank-orientation hold: a sphere foot whose shank pitches
+                    # rolls, and its centre moves by r Δθ; holding the orientation softly
+                    # lets the QP prefer motions that do not roll the stance feet.
+                    self.ik.add_task(
+                        FrameTask(
+                            self.kin,
+                            self.desc.foot_frames[k],
+                            np.array([0, 0, 0, 1, 1, 0.0]) * self.config.w_foot_orientation,
+                            self.config.foot_gain,
+                            name=f"foot_ori:{k}",
+                        )
+                    )
         self.stance = tuple(stance)
         if len(stance) >= 3:
             pts = np.array([self.ik.constraints[f"halt:{k}"].p_lock[:2] for k in stance])
@@ -170,7 +200,7 @@ class TeleopController:
     def begin_crawl(self, crawl: StaticCrawl) -> None:
         """Problem for a static crawl: base height/attitude held, EE welded to the base, CoM task."""
         cfg = self.config
-        self.reset_problem(stance=FOOT_ORDER)
+        self.reset_problem(stance=FOOT_ORDER, foot_orientation=False)
         self.crawl_base = self.ik.add_task(
             FrameTask(
                 self.kin,
@@ -189,10 +219,18 @@ class TeleopController:
         self.crawl_com = self.ik.add_task(
             ComTask(self.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), cfg.com_gain)
         )
+        # Targets start at the current base pose (attitude included): a level-base target
+        # here made the first crawl tick command joint rates of ~8 rad/s after a strategy
+        # that had left the base pitched.
         self.crawl_z = self.kin.placement(self.frames.base).translation[2]
+        self.crawl_R0 = self.kin.placement(self.frames.base).rotation.copy()
+        self.crawl_yaw0 = crawl.base_yaw
 
     def crawl_tick(self, crawl: StaticCrawl, v_body: np.ndarray, yaw_rate: float) -> None:
-        ref = crawl.step(self.config.dt, v_body, yaw_rate, self.kin.com[:2])
+        contact = None
+        if self.measured is not None:
+            contact = bool(self.measured.foot_contact[FOOT_ORDER.index(crawl.swing_foot)])
+        ref = crawl.step(self.config.dt, v_body, yaw_rate, self.kin.com[:2], contact)
         if ref.stance != self.stance:
             self.set_stance(ref.stance)
         if ref.swing_foot is not None and not ref.touchdown:
@@ -214,9 +252,12 @@ class TeleopController:
             self.ik.remove_task("foot")
             self.set_stance(FOOT_ORDER)
         self.crawl_com.target[:2] = ref.com_target_xy
-        c, s = np.cos(ref.base_yaw), np.sin(ref.base_yaw)
-        R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        self.crawl_base.set_target(np.array([ref.base_xy[0], ref.base_xy[1], self.crawl_z]), R)
+        dyaw = ref.base_yaw - self.crawl_yaw0
+        c, s = np.cos(dyaw), np.sin(dyaw)
+        Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        self.crawl_base.set_target(
+            np.array([ref.base_xy[0], ref.base_xy[1], self.crawl_z]), Rz @ self.crawl_R0
+        )
 
     # -- the tick ----------------------------------------------------------------------
     def step(
@@ -233,6 +274,7 @@ class TeleopController:
         if measured is not None and self.config.base_feedback > 0.0:
             self._base_feedback(measured)
         self.kin.update(self.q)
+        self._measure(measured)
         hand: HandPose | None = None
         if frame is None:
             sel = self.selector.stale(t)
@@ -290,6 +332,51 @@ class TeleopController:
         M_ik = pin.XYZQUATToSE3(self.q[:7])
         M_meas = pin.XYZQUATToSE3(np.concatenate([m.base_pos, m.base_quat]))
         self.q[:7] = pin.SE3ToXYZQUAT(M_ik * pin.exp6(a * pin.log6(M_ik.inverse() * M_meas)))
+
+    def _measure(self, m: MeasuredState | None) -> None:
+        """Measured feet and CoM by forward kinematics of the measured configuration.
+
+        The support polygon of the CoM constraint is rebuilt from the measured stance
+        feet every tick: with the thesis' PD gains the joints lag their set-points by
+        a few centi-radians, and the IK's own idea of where the feet are is then off
+        by 1-2 cm — a large part of a 3 cm stability margin.
+        """
+        if m is None:
+            self.measured_feet, self.measured_com = None, None
+            return
+        q = self._q_meas
+        q[:3], q[3:7] = m.base_pos, m.base_quat
+        q[self.frames.iq] = m.q
+        model, data = self.kin.model, self._meas_data
+        pin.framesForwardKinematics(model, data, q)
+        self.measured_feet = {k: data.oMf[fid].translation.copy() for k, fid in self.frames.feet.items()}
+        self.measured_com = pin.centerOfMass(model, data, q, False).copy()
+        if self.config.halt_feet_at_measured:
+            # A halted foot is where the robot's foot really is: the lock follows the
+            # measured foot (rolling of the sphere, PD lag), so the IK solves the legs
+            # around the real contacts instead of pulling toward a stale belief.
+            for k in self.stance:
+                h = self.ik.constraints.get(f"halt:{k}")
+                if isinstance(h, HaltConstraint):
+                    h.p_lock = self.measured_feet[k]
+        poly = self.ik.constraints.get("com_polygon")
+        if isinstance(poly, ComPolygonConstraint) and len(self.stance) >= 3:
+            poly.set_polygon(np.array([self.measured_feet[k][:2] for k in self.stance]))
+
+    def support_points(self, feet: tuple[str, ...]) -> np.ndarray:
+        """(k, 2) ground positions of ``feet``: measured if available, else the IK's."""
+        if self.measured_feet is not None:
+            return np.array([self.measured_feet[k][:2] for k in feet])
+        return np.array([self.kin.placement(self.frames.feet[k]).translation[:2] for k in feet])
+
+    def com_xy(self) -> np.ndarray:
+        """CoM ground projection: measured if available, else the IK model's."""
+        return (self.measured_com if self.measured_com is not None else self.kin.com)[:2].copy()
+
+    def foot_in_contact(self, foot: str) -> bool:
+        """Measured contact of ``foot`` (True without a measurement: trust the plan)."""
+        m = self.measured
+        return m is None or bool(m.foot_contact[FOOT_ORDER.index(foot)])
 
     def body_settled(self) -> bool:
         """Measured base horizontal speed below ``settle_speed`` (True without a measurement)."""

@@ -233,9 +233,10 @@ class Foot(Strategy):
         c.hold_base(cfg.w_base_hold, np.array([0, 0, 1, 1, 1, 1], dtype=bool))
         self.com_task = c.ik.add_task(ComTask(c.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), cfg.com_gain))
         self.com_from = c.kin.com[:2].copy()
-        feet = c.foot_positions()
-        self.tri = np.array([feet[k][:2] for k in self.others])
-        self.com_goal = shift_target(self.com_from, self.tri, cfg.ts3_triangle_margin)
+        self.tri = c.support_points(self.others)
+        # Goal in the IK CoM's terms, depth measured on the real support triangle.
+        offset = c.kin.com[:2] - c.com_xy()
+        self.com_goal = shift_target(c.com_xy(), self.tri, cfg.ts3_triangle_margin) + offset
         self.hand0 = hand
         self.map = RelativePoseMap(cfg.mu_position, cfg.mu_rotation)
 
@@ -254,7 +255,8 @@ class Foot(Strategy):
         if self.phase == "shift":
             s = self._smooth(cfg.ts3_shift_s)
             self.com_task.target[:2] = (1 - s) * self.com_from + s * self.com_goal
-            inside = signed_margin(c.kin.com[:2], self.tri) > cfg.ts3_triangle_margin - 0.01
+            self.tri = c.support_points(self.others)
+            inside = signed_margin(c.com_xy(), self.tri) > cfg.ts3_triangle_margin - 0.01
             if self.finishing:
                 self.phase = "done"
             elif s >= 1.0 and inside and c.body_settled():
@@ -286,9 +288,12 @@ class Foot(Strategy):
             s = self._smooth(cfg.ts3_lower_s)
             p = self.p_from.copy()
             p[2] = (1 - s) * self.p_from[2] + s * self.ground_z
-            self.foot_task.set_target(p, np.eye(3))
-            if s >= 1.0:
+            if s >= 1.0 and not c.foot_in_contact(self.foot) and self.probe < cfg.crawl.probe_depth:
+                self.probe += cfg.crawl.probe_speed * cfg.dt  # not down yet: keep searching for the ground
+                p[2] -= self.probe
+            elif s >= 1.0:
                 self._recenter()
+            self.foot_task.set_target(p, np.eye(3))
         elif self.phase == "recenter":
             s = self._smooth(cfg.ts3_recenter_s)
             self.com_task.target[:2] = (1 - s) * self.com_from + s * self.com_goal
@@ -322,6 +327,7 @@ class Foot(Strategy):
 
     def _lower(self) -> None:
         self.phase, self.t_phase = "lower", 0.0
+        self.probe = 0.0
         self.p_from = self.ctl.kin.placement(self.ctl.frames.feet[self.foot]).translation.copy()
 
     def _recenter(self) -> None:

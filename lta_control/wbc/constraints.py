@@ -25,6 +25,9 @@ class Constraint(ABC):
     def rows(self, kin: KinematicModel, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return ``(C, lower, upper)``; C has shape (k, nv)."""
 
+    def advance(self, kin: KinematicModel, dq: np.ndarray, dt: float) -> None:  # noqa: B027
+        """Called after each solve with the solution (default: nothing)."""
+
 
 class HaltConstraint(Constraint):
     """Hold selected DoFs of a frame still, eq 3.3, or still relative to another frame, eq 3.12.
@@ -37,6 +40,14 @@ class HaltConstraint(Constraint):
     from that latched pose and ``k_c`` (1/s) a small Baumgarte correction: the
     thesis' pure ``J q̇ = 0`` lets first-order integration error accumulate over
     minutes of operation.
+
+    ``rolling_radius`` r > 0 (position-only world halts of sphere feet): the
+    non-slip condition of §3.2.1 is imposed on the *material point at the bottom of
+    the sphere*, ``v_c + (r ẑ) × ω = 0``, not on the sphere centre. A shank that
+    pitches by Δθ over a fixed centre would have to slide the sole by r Δθ; real
+    (and simulated) feet roll instead, and the centre moves by r Δθ. The latched
+    centre position follows that rolling (``advance``), so the correction pulls
+    toward where a rolling, non-slipping foot is.
     """
 
     equality = True
@@ -49,8 +60,13 @@ class HaltConstraint(Constraint):
         relative_to: str | None = None,
         correction_gain: float = 20.0,
         name: str = "",
+        rolling_radius: float = 0.0,
     ) -> None:
         self.frame = frame
+        self.rolling_radius = float(rolling_radius)
+        if self.rolling_radius > 0.0 and (relative_to is not None or np.any(np.asarray(mask, bool)[3:])):
+            raise ValueError("rolling_radius applies to position-only world halts (sphere feet)")
+        self._roll = skew(np.array([0.0, 0.0, self.rolling_radius]))
         self.relative_to = relative_to
         self.name = name or (f"halt:{frame}" + (f"@{relative_to}" if relative_to else ""))
         self.fid = kin.frame_id(frame)
@@ -71,7 +87,7 @@ class HaltConstraint(Constraint):
         J = kin.jacobian(self.fid)
         err = np.empty(6)
         if self.rid is None:
-            C = J[self.sel]
+            C = J[self.sel] if self.rolling_radius == 0.0 else (J[:3] + self._roll @ J[3:])[self.sel]
             err[:3] = self.p_lock - M.translation
             err[3:] = pin.log3(self.R_lock @ M.rotation.T)
         else:
@@ -86,6 +102,14 @@ class HaltConstraint(Constraint):
             err[3:] = pin.log3(B.rotation @ self.R_lock @ M.rotation.T)
         rhs = self.k * err[self.sel]
         return C, rhs, rhs
+
+    def advance(self, kin: KinematicModel, dq: np.ndarray, dt: float) -> None:
+        if self.rolling_radius > 0.0:
+            # Centre velocity of a sphere rolling without slip: v_c = -(r ẑ) × ω (horizontal).
+            # Not J_lin q̇: that also carries this constraint's own drift correction, and
+            # following it would feed the correction back into the lock.
+            omega = kin.jacobian(self.fid)[3:] @ dq
+            self.p_lock = self.p_lock - (self._roll @ omega) * dt
 
 
 class ComPolygonConstraint(Constraint):
@@ -146,9 +170,24 @@ def convex_hull_xy(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
+def _ccw_polygon(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex polygon of a few support points.
+
+    Feet form a convex polygon in practice: sort by angle about the centroid
+    (vectorised, ~5 µs; this runs every tick) and fall back to a full convex hull
+    only if that ordering is not convex.
+    """
+    c = points.mean(axis=0)
+    order = np.argsort(np.arctan2(points[:, 1] - c[1], points[:, 0] - c[0]))
+    poly = points[order]
+    e = np.roll(poly, -1, axis=0) - poly
+    cross = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
+    return poly if np.all(cross > 0.0) else convex_hull_xy(points)
+
+
 def support_halfplanes(vertices_xy: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
     """Outward unit normals N (k, 2) and offsets d (k,) with ``N p ≤ d`` inside, shrunk by margin."""
-    hull = convex_hull_xy(vertices_xy)
+    hull = _ccw_polygon(np.asarray(vertices_xy, dtype=float)[:, :2])
     edges = np.roll(hull, -1, axis=0) - hull
     normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)  # outward for a CCW hull
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)

@@ -148,4 +148,6 @@ class WholeBodyIK:
         self.last_exitflag = int(exitflag)
         InfeasibleQPError.check(np.asarray(x), exitflag, list(self.constraints))
         self.last_dq = np.asarray(x)
+        for c in self.constraints.values():
+            c.advance(kin, self.last_dq, self.dt)
         return self.last_dq
