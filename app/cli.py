@@ -30,6 +30,9 @@ def _replay_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--trace", type=Path, help="write one CSV row per controller tick here")
     p.add_argument("--mirror", action="store_true", help="the LEFT hand is the control hand")
     p.add_argument(
+        "--duration", type=float, help="stop after this many simulated seconds (default: clip + 1 s)"
+    )
+    p.add_argument(
         "--controller",
         choices=("wbc", "direct"),
         default="wbc",
@@ -75,6 +78,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
                 controller=args.controller,
                 mirror=args.mirror,
                 trace=args.trace,
+                duration_s=args.duration,
             )
         )
     except (ReplayError, BvhError, KeyError) as exc:
@@ -98,6 +102,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     # replay of the shipped sample clip and prints its report.
     print("lta-console serve: the browser console is not built yet; replaying the sample clip headless.")
     args.clip, args.report, args.trace, args.mirror, args.controller = SAMPLE_CLIP, None, None, False, "wbc"
+    args.duration = None
     return cmd_replay(args)
 
 

@@ -70,6 +70,14 @@ class SimKinematics:
         self.data = self.model.createData()
         self.q = pin.neutral(self.model)
 
+    def arm_manipulability(self) -> float:
+        """sqrt(det(J Jᵀ)) of the EE over the arm joints at the last :meth:`frames` configuration."""
+        f = self.ctl.frames
+        J = pin.computeFrameJacobian(self.model, self.data, self.q, f.ee, pin.LOCAL_WORLD_ALIGNED)[
+            :, f.arm_iv
+        ]
+        return float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0)))
+
     def frames(self, q_desc: np.ndarray) -> SimFrames:
         """q_desc = [base xyz, quat xyzw, joints in desc.joints order]."""
         q = self.q
@@ -153,7 +161,8 @@ class ReplayMetrics:
             pts = np.array([fr.feet[k][:2] for k in ctl.stance])
             if len(pts) >= 3:
                 self.com_margin_min = min(self.com_margin_min, signed_margin(fr.com[:2], pts) * 1e3)
-        self.min_manipulability = min(self.min_manipulability, ctl.manipulability.value or np.inf)
+        if name.startswith("TS1"):
+            self.min_manipulability = min(self.min_manipulability, self.kin.arm_manipulability())
         if self._writer is not None:
             self._writer.writerow(
                 [f"{t:.4f}", name]
@@ -215,7 +224,10 @@ class ReplayMetrics:
             "tick_us": {"median": tick["median"], "p99": tick["p99"]},
             "qp_solve_us": {"median": qp["median"], "p99": qp["p99"]},
             "deadline_misses": self.deadline_misses,
-            "min_manipulability": self.min_manipulability if np.isfinite(self.min_manipulability) else None,
+            # sqrt(det(J Jᵀ)) of the simulated arm (EE Jacobian over the arm joints) during TS1
+            "arm_manipulability_min": self.min_manipulability
+            if np.isfinite(self.min_manipulability)
+            else None,
         }
 
 

@@ -9,8 +9,8 @@ report gives the real-time factor); the operator console paces the same loop.
 from __future__ import annotations
 
 import time
-from contextlib import nullcontext
 from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 

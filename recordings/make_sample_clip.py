@@ -80,7 +80,10 @@ THUMB_CLOSED_DEG = 60.0  # > 51.6 deg so that "closed" reads > 0.9 rad
 RAMP_S = 0.3
 
 # segment amplitudes (m, rad)
-TS1A_DX, TS1A_DZ, TS1A_DY, TS1A_DYAW = 0.08, 0.05, -0.06, 0.2
+# TS1a reaches TS1A_DX forward: past the Z1's own workspace from the home pose, so the
+# whole body has to help (thesis Fig. 3.4) and the EE-only baseline meets the arm's
+# singularity (Fig. 3.5).
+TS1A_DX, TS1A_DZ, TS1A_DY, TS1A_DYAW = 0.22, 0.05, -0.06, 0.2
 TS1B_DROLL, TS1B_DPITCH, TS1B_DYAW = 0.3, 0.25, -0.3
 TS1C_DY, TS1C_DZ = 0.06, -0.05
 TS2A_DZ, TS2A_DX = -0.05, 0.04
@@ -157,7 +160,7 @@ SEGMENTS: tuple[Segment, ...] = (
         (4.25, _Z),
     )),
     Segment("TS2b", 8.0, "11111", "00111", ((4.0, _o(TS2B_DX)),)),
-    Segment("TS0", 2.0, "00000", "00000"),
+    Segment("TS0", 2.0, "00000", "00000", ((1.5, _o(-TS2B_DX)),)),  # hand back while nothing is sent
     Segment("TS3a", 6.0, "01111", "00111", _TS3_KEYS),
     Segment("TS0", 2.0, "00000", "00000"),
     Segment("TS3b", 6.0, "00001", "00111", _TS3_KEYS),

@@ -36,7 +36,7 @@ from lta_control.wbc.feedforward import GravityFeedForward
 from lta_control.wbc.kinematics import KinematicModel
 from lta_control.wbc.manipulability import Limb, ManipulabilityGradient
 from lta_control.wbc.solver import JointLimits, WholeBodyIK
-from lta_control.wbc.tasks import ComTask, FrameTask, JointTask
+from lta_control.wbc.tasks import ComTask, FramesOrientationTask, FrameTask, JointTask
 from robots.description import FOOT_ORDER, RobotDescription
 
 
@@ -103,6 +103,7 @@ class TeleopController:
         self.tick_us = 0.0
         self.measured: MeasuredState | None = None
         self._foot_orientation = True
+        self._poly_tick = 0
         self.measured_feet: dict[str, np.ndarray] | None = None
         self.measured_com: np.ndarray | None = None
         self._q_meas = pin.neutral(self.kin.model)
@@ -121,6 +122,14 @@ class TeleopController:
         self._foot_orientation = foot_orientation
         if self.wbc:
             self.ik.add_task(self.joint_task)
+            self.foot_orientation = FramesOrientationTask(
+                self.kin,
+                np.array([1.0, 1.0, 0.0]) * self.config.w_foot_orientation,
+                self.config.foot_gain,
+                name="feet_orientation",
+            )
+            if self.config.w_foot_orientation > 0.0 and foot_orientation:
+                self.ik.add_task(self.foot_orientation)
             self.stance = ()
             self.set_stance(stance)
             if self.config.camera_task:
@@ -144,7 +153,7 @@ class TeleopController:
         for k in self.stance:
             if k not in stance:
                 self.ik.remove_constraint(f"halt:{k}")
-                self.ik.remove_task(f"foot_ori:{k}")
+                self.foot_orientation.remove(k)
         for k in stance:
             if k not in self.stance or f"halt:{k}" not in self.ik.constraints:
                 self.ik.add_constraint(
@@ -160,18 +169,13 @@ class TeleopController:
                     # Low-weight shank-orientation hold: a sphere foot whose shank pitches
                     # rolls, and its centre moves by r Δθ; holding the orientation softly
                     # lets the QP prefer motions that do not roll the stance feet.
-                    self.ik.add_task(
-                        FrameTask(
-                            self.kin,
-                            self.desc.foot_frames[k],
-                            np.array([0, 0, 0, 1, 1, 0.0]) * self.config.w_foot_orientation,
-                            self.config.foot_gain,
-                            name=f"foot_ori:{k}",
-                        )
-                    )
+                    self.foot_orientation.add(k, self.desc.foot_frames[k])
         self.stance = tuple(stance)
         if len(stance) >= 3:
-            pts = np.array([self.ik.constraints[f"halt:{k}"].p_lock[:2] for k in stance])
+            if self.measured_feet is not None:
+                pts = np.array([self.measured_feet[k][:2] for k in stance])
+            else:
+                pts = np.array([self.ik.constraints[f"halt:{k}"].p_lock[:2] for k in stance])
             self.ik.add_constraint(ComPolygonConstraint(pts, margin=self.config.com_margin))
         else:
             self.ik.remove_constraint("com_polygon")
@@ -329,6 +333,9 @@ class TeleopController:
         The joints stay the IK's own (smooth set-points).
         """
         a = self.config.base_feedback
+        if a >= 1.0:
+            self.q[:3], self.q[3:7] = m.base_pos, m.base_quat
+            return
         M_ik = pin.XYZQUATToSE3(self.q[:7])
         M_meas = pin.XYZQUATToSE3(np.concatenate([m.base_pos, m.base_quat]))
         self.q[:7] = pin.SE3ToXYZQUAT(M_ik * pin.exp6(a * pin.log6(M_ik.inverse() * M_meas)))
@@ -360,7 +367,11 @@ class TeleopController:
                 if isinstance(h, HaltConstraint):
                     h.p_lock = self.measured_feet[k]
         poly = self.ik.constraints.get("com_polygon")
-        if isinstance(poly, ComPolygonConstraint) and len(self.stance) >= 3:
+        # Stance feet move by millimetres per second at most: refresh the polygon at 50 Hz
+        # (and whenever the stance set changes, in set_stance).
+        self._poly_tick += 1
+        if isinstance(poly, ComPolygonConstraint) and len(self.stance) >= 3 and self._poly_tick >= 10:
+            self._poly_tick = 0
             poly.set_polygon(np.array([self.measured_feet[k][:2] for k in self.stance]))
 
     def support_points(self, feet: tuple[str, ...]) -> np.ndarray:

@@ -72,6 +72,7 @@ class HaltConstraint(Constraint):
         self.fid = kin.frame_id(frame)
         self.rid = kin.frame_id(relative_to) if relative_to else None
         self.sel = np.flatnonzero(np.asarray(mask, dtype=bool).reshape(6))
+        self._position_only = bool(np.array_equal(self.sel, [0, 1, 2]))
         self.k = float(correction_gain)
         M = kin.placement(self.fid)
         if self.rid is None:
@@ -85,6 +86,10 @@ class HaltConstraint(Constraint):
     def rows(self, kin: KinematicModel, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         M = kin.placement(self.fid)
         J = kin.jacobian(self.fid)
+        if self._position_only and self.rid is None:  # the hot path: stance feet, 500 Hz x 4
+            C = J[:3] if self.rolling_radius == 0.0 else J[:3] + self._roll @ J[3:]
+            rhs = self.k * (self.p_lock - M.translation)
+            return C, rhs, rhs
         err = np.empty(6)
         if self.rid is None:
             C = J[self.sel] if self.rolling_radius == 0.0 else (J[:3] + self._roll @ J[3:])[self.sel]

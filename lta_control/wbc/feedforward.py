@@ -27,14 +27,18 @@ class GravityFeedForward:
         self.mass = float(pin.computeTotalMass(kin.model))
         self.g = float(np.linalg.norm(kin.model.gravity.linear))
         self.forces = np.zeros(0)
+        self._b = np.array([self.mass * self.g, 0.0, 0.0])
 
     def vertical_forces(self, feet_xy: np.ndarray, com_xy: np.ndarray) -> np.ndarray:
         """Vertical force per stance foot (N) balancing the weight about the CoM."""
         r = feet_xy - com_xy  # (k, 2)
-        A = np.vstack([np.ones(len(r)), r[:, 0], r[:, 1]])  # (3, k)
-        b = np.array([self.mass * self.g, 0.0, 0.0])
-        f, *_ = np.linalg.lstsq(A, b, rcond=None)
-        return f
+        A = np.empty((3, len(r)))
+        A[0], A[1], A[2] = 1.0, r[:, 0], r[:, 1]
+        b = self._b
+        if len(r) == 3:
+            return np.linalg.solve(A, b)
+        # Minimum-norm over four (or two) feet; a tiny ridge keeps a degenerate line well posed.
+        return A.T @ np.linalg.solve(A @ A.T + 1e-9 * np.eye(3), b)
 
     def torques(self, q: np.ndarray, stance_fids: list[int]) -> np.ndarray:
         """Joint torques (nv - 6,), N m, at configuration q with the given stance feet.
@@ -48,7 +52,5 @@ class GravityFeedForward:
         feet = np.array([kin.placement(fid).translation[:2] for fid in stance_fids])
         f = self.vertical_forces(feet, kin.com[:2])
         self.forces = f
-        tau = g[6:].copy()
-        for fid, fz in zip(stance_fids, f, strict=True):
-            tau -= kin.jacobian(fid)[2, 6:] * fz
-        return tau
+        Jz = np.array([kin.jacobian(fid)[2, 6:] for fid in stance_fids])
+        return g[6:] - Jz.T @ f

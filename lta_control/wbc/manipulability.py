@@ -9,7 +9,7 @@ the p99 budget, and the gradient changes slowly, so :class:`ManipulabilityGradie
 refreshes one joint index every ``stride`` calls with a forward difference that
 reuses the tick's own Jacobians for f(q): one extra kinematic pass every
 ``stride`` ticks; the whole gradient is renewed every ``stride * max_k`` ticks
-(4 * 6 = 24 ticks = 48 ms at 500 Hz).
+(10 * 6 = 60 ticks = 120 ms at 500 Hz).
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ def limb_manipulability(J: np.ndarray) -> float:
 class ManipulabilityGradient:
     """∇f(q) over the actuated joints, refreshed every ``period`` calls."""
 
-    def __init__(self, kin: KinematicModel, limbs: list[Limb], step: float = 1e-5, stride: int = 4) -> None:
+    def __init__(self, kin: KinematicModel, limbs: list[Limb], step: float = 1e-5, stride: int = 10) -> None:
         self.kin = kin
         self.limbs = limbs
         self.h = float(step)

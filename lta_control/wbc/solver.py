@@ -113,15 +113,23 @@ class WholeBodyIK:
             InfeasibleQPError: the problem has no solution or the result is not finite.
         """
         kin = self.kin
-        rows = [t.rows(kin) for t in self.tasks.values()]
-        if rows:
-            A = np.concatenate([r[0] for r in rows])
-            b = np.concatenate([r[1] for r in rows])
-            H = A.T @ A + self._eps_I
-            f = -(A.T @ b)
-        else:
-            H = self._eps_I.copy()
-            f = np.zeros(kin.nv)
+        H = self._eps_I.copy()
+        f = np.zeros(kin.nv)
+        # Row tasks are stacked and multiplied once (one AᵀA beats one small product per
+        # task by ~30 µs); structured (diagonal) tasks add to H directly.
+        As, bs = [], []
+        for t in self.tasks.values():
+            if t.structured:
+                t.accumulate(kin, H, f)
+            else:
+                A, b = t.rows(kin)
+                As.append(A)
+                bs.append(b)
+        if As:
+            A = np.concatenate(As)
+            b = np.concatenate(bs)
+            H += A.T @ A
+            f -= A.T @ b
         lo, hi = self.joint_bounds(kin.q)
         self._lb[:6], self._ub[:6] = -_INF, _INF
         self._lb[6:] = lo

@@ -25,10 +25,18 @@ class Task(ABC):
     """A weighted least-squares objective on q̇."""
 
     name: str
+    #: True when the task overrides :meth:`accumulate` with a cheaper structured update.
+    structured: bool = False
 
     @abstractmethod
     def rows(self, kin: KinematicModel) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(A, b)`` with A of shape (k, nv), weights applied."""
+
+    def accumulate(self, kin: KinematicModel, H: np.ndarray, f: np.ndarray) -> None:
+        """Add this task's ``AᵀA`` to H and ``-Aᵀb`` to f (override for structured tasks)."""
+        A, b = self.rows(kin)
+        H += A.T @ A
+        f -= A.T @ b
 
 
 def frame_error(kin: KinematicModel, fid: int, p_target: np.ndarray, R_target: np.ndarray) -> np.ndarray:
@@ -67,8 +75,15 @@ class FrameTask(Task):
     def set_weights(self, weights: np.ndarray) -> None:
         w = np.asarray(weights, dtype=float).reshape(6)
         self.weights = w
-        self._sel = np.flatnonzero(w > 0.0)
+        sel = np.flatnonzero(w > 0.0)
+        # Contiguous selections become slices (views, no fancy-indexing copies).
+        if sel.size and np.array_equal(sel, np.arange(sel[0], sel[-1] + 1)):
+            self._sel = slice(int(sel[0]), int(sel[-1]) + 1)
+        else:
+            self._sel = sel
         self._w = w[self._sel]
+        self._wcol = self._w[:, None]
+        self._needs_rotation = bool(np.any(w[3:] > 0.0))
 
     def set_target(self, p: np.ndarray, R: np.ndarray, v: np.ndarray | None = None) -> None:
         self.p_target = np.asarray(p, dtype=float)
@@ -82,9 +97,13 @@ class FrameTask(Task):
     def rows(self, kin: KinematicModel) -> tuple[np.ndarray, np.ndarray]:
         sel = self._sel
         J = kin.jacobian(self.fid)
-        b = self.v_target + self.gain * self.error(kin)
-        w = self._w
-        return J[sel] * w[:, None], b[sel] * w
+        M = kin.placement(self.fid)
+        err = np.zeros(6)
+        err[:3] = self.p_target - M.translation
+        if self._needs_rotation:
+            err[3:] = pin.log3(self.R_target @ M.rotation.T)
+        b = self.v_target + self.gain * err
+        return J[sel] * self._wcol, b[sel] * self._w
 
 
 class ComTask(Task):
@@ -116,6 +135,8 @@ class JointTask(Task):
     ``gradient`` returns ∇f for the current configuration (see manipulability).
     """
 
+    structured = True
+
     def __init__(
         self,
         kin: KinematicModel,
@@ -138,15 +159,27 @@ class JointTask(Task):
         S.setflags(write=False)
         self._S = S
 
-    def rows(self, kin: KinematicModel) -> tuple[np.ndarray, np.ndarray]:
+    def target_velocity(self, kin: KinematicModel) -> np.ndarray:
         b = self.w_prev * self.dq_prev[6:]
         if self.gradient is not None and self.w_mnp > 0.0:
             b = b + self.w_mnp * self.gradient(kin)[6:]
-        return self._S * self.weight, b * self.weight
+        return b
+
+    def rows(self, kin: KinematicModel) -> tuple[np.ndarray, np.ndarray]:
+        return self._S * self.weight, self.target_velocity(kin) * self.weight
+
+    def accumulate(self, kin: KinematicModel, H: np.ndarray, f: np.ndarray) -> None:
+        # A = w S with S selecting the joints: AᵀA is diagonal, no matrix product needed.
+        w2 = self.weight * self.weight
+        n = H.shape[0]
+        H.flat[6 * n + 6 :: n + 1] += w2
+        f[6:] -= w2 * self.target_velocity(kin)
 
 
 class PostureTask(Task):
     """Drive actuated joints toward ``q_ref`` (rad) with gain K (1/s); used by TS5 (home)."""
+
+    structured = True
 
     def __init__(
         self, kin: KinematicModel, q_ref: np.ndarray, weight: float, gain: float, name: str = "posture"
@@ -163,3 +196,52 @@ class PostureTask(Task):
     def rows(self, kin: KinematicModel) -> tuple[np.ndarray, np.ndarray]:
         err = self.q_ref[7:] - kin.q[7:]
         return self._S * self.weight, self.gain * err * self.weight
+
+    def accumulate(self, kin: KinematicModel, H: np.ndarray, f: np.ndarray) -> None:
+        w2 = self.weight * self.weight
+        n = H.shape[0]
+        H.flat[6 * n + 6 :: n + 1] += w2
+        f[6:] -= w2 * self.gain * (self.q_ref[7:] - kin.q[7:])
+
+
+class FramesOrientationTask(Task):
+    """Hold the orientation of several frames about selected world axes, one stacked task.
+
+    Used for the stance shanks (roll and pitch): one task for all stance feet costs one
+    row stack instead of one task each (the 500 Hz budget is ~200 µs). Targets are the
+    orientations latched by :meth:`add`; eq 3.9 law with gain K (1/s), no feed-forward.
+    """
+
+    def __init__(self, kin: KinematicModel, axes_weights: np.ndarray, gain: float, name: str = "frames_ori"):
+        self.name = name
+        self.gain = float(gain)
+        w = np.asarray(axes_weights, dtype=float).reshape(3)
+        self._rows = np.flatnonzero(w > 0.0) + 3
+        self._w = w[self._rows - 3]
+        self._fids: dict[str, int] = {}
+        self._R: dict[str, np.ndarray] = {}
+        self._kin = kin
+
+    def add(self, key: str, frame: str) -> None:
+        """Start holding ``frame`` at its current orientation."""
+        fid = self._kin.frame_id(frame)
+        self._fids[key] = fid
+        self._R[key] = self._kin.placement(fid).rotation.copy()
+
+    def remove(self, key: str) -> None:
+        self._fids.pop(key, None)
+        self._R.pop(key, None)
+
+    def __len__(self) -> int:
+        return len(self._fids)
+
+    def rows(self, kin: KinematicModel) -> tuple[np.ndarray, np.ndarray]:
+        rows, w = self._rows, self._w
+        A = np.concatenate([kin.jacobian(fid)[rows] for fid in self._fids.values()]) if self._fids else None
+        if A is None:
+            return np.zeros((0, kin.nv)), np.zeros(0)
+        errs = [
+            pin.log3(self._R[k] @ kin.placement(fid).rotation.T)[rows - 3] for k, fid in self._fids.items()
+        ]
+        wt = np.tile(w, len(self._fids))
+        return A * wt[:, None], self.gain * np.concatenate(errs) * wt
