@@ -111,7 +111,7 @@ def test_frame_task_position_rows_match_finite_differences(kin, frames, desc, se
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_frame_task_orientation_rows_match_finite_differences(kin, frames, desc, seed):
-    rng, q, v = setup(kin, frames, seed)
+    _rng, q, v = setup(kin, frames, seed)
     w = np.array([0.0, 0.0, 0.0, 1.0, 2.0, 4.0])
     task = FrameTask(kin, desc.ee_frame, w, gain=3.0)  # target latched at the current pose
     A, b = task.rows(kin)
@@ -154,7 +154,7 @@ def test_frame_error_is_zero_at_target(kin, frames, desc, seed):
     assert np.linalg.norm(task.error(kin)) > 1e-3
     kin.update(q2)
     assert np.allclose(task.error(kin), 0.0, atol=1e-12)
-    A, b = task.rows(kin)
+    _A, b = task.rows(kin)
     assert np.allclose(b, 0.0, atol=1e-12)
 
 
@@ -215,7 +215,7 @@ def test_single_frame_task_converges_monotonically(kin, frames, desc, lock_base)
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_com_task_rows_match_finite_differences(kin, frames, seed):
-    rng, q, v = setup(kin, frames, seed)
+    _rng, q, v = setup(kin, frames, seed)
     w = np.array([0.3, 0.7, 0.0])
     task = ComTask(kin, w, gain=10.0)
     assert np.allclose(task.target, kin.com)
@@ -284,7 +284,7 @@ def test_joint_task_without_gradient_is_damping_to_previous(kin, frames, seed):
 
 @pytest.mark.parametrize("seed", SEEDS[:2])
 def test_joint_task_with_manipulability_gradient(kin, frames, desc, seed):
-    rng, q, v = setup(kin, frames, seed)
+    rng, q, _v = setup(kin, frames, seed)
     mg = ManipulabilityGradient(kin, _limbs(desc, frames))
     grad = mg.compute(q)
     task = JointTask(kin, weight=2.0, w_mnp=0.3, gradient=lambda k: mg.compute(k.q))
@@ -323,7 +323,7 @@ def test_posture_task_rows(kin, frames, seed):
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_world_halt_rows_match_finite_differences(kin, frames, desc, seed):
-    rng, q, v = setup(kin, frames, seed)
+    _rng, q, v = setup(kin, frames, seed)
     halt = HaltConstraint(kin, desc.ee_frame, np.ones(6, dtype=bool))
     C, lo, hi = halt.rows(kin, 0.002)
     assert C.shape == (6, kin.nv)
@@ -340,12 +340,12 @@ def test_world_halt_rows_match_finite_differences(kin, frames, desc, seed):
 
 @pytest.mark.parametrize("seed", SEEDS[:2])
 def test_world_halt_drift_correction(kin, frames, desc, seed):
-    rng, q, v = setup(kin, frames, seed)
+    _rng, q, v = setup(kin, frames, seed)
     halt = HaltConstraint(kin, desc.foot_frames["FL"], np.ones(6, dtype=bool), correction_gain=20.0)
     M0 = kin.placement(halt.fid).copy()
     q2 = pin.integrate(kin.model, q, 1e-3 * v)
     kin.update(q2)
-    _, lo, hi = halt.rows(kin, 0.002)
+    _, lo, _hi = halt.rows(kin, 0.002)
     M = kin.placement(halt.fid)
     assert np.allclose(lo[:3], 20.0 * (M0.translation - M.translation), atol=1e-12)
     assert np.allclose(lo[3:], 20.0 * pin.log3(M0.rotation @ M.rotation.T), atol=1e-12)
@@ -354,10 +354,10 @@ def test_world_halt_drift_correction(kin, frames, desc, seed):
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_rolling_halt_rows_are_sole_point_velocity(kin, frames, desc, seed):
-    rng, q, v = setup(kin, frames, seed)
+    _rng, q, v = setup(kin, frames, seed)
     r = desc.foot_radius
     halt = HaltConstraint(kin, desc.foot_frames["RL"], np.array([1, 1, 1, 0, 0, 0], bool), rolling_radius=r)
-    C, lo, hi = halt.rows(kin, 0.002)
+    C, _lo, _hi = halt.rows(kin, 0.002)
     assert C.shape == (3, kin.nv)
     # The material point at the bottom of the sphere: rigidly attached to the foot frame.
     M0 = kin.placement(halt.fid)
@@ -436,7 +436,7 @@ def test_local_halt_rows_match_finite_differences(kin, frames, desc, seed):
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_com_polygon_rows_match_finite_differences(kin, frames, seed):
-    rng, q, v = setup(kin, frames, seed)
+    _rng, q, v = setup(kin, frames, seed)
     c_xy = kin.com[:2]
     verts = c_xy + np.array([[0.3, 0.2], [-0.3, 0.25], [-0.25, -0.3], [0.35, -0.2]])
     con = ComPolygonConstraint(verts, margin=0.02, recovery_speed=0.05)
@@ -490,7 +490,7 @@ def test_manipulability_gradient_matches_brute_force(kin, frames, desc, seed):
     assert np.isclose(mg.value, brute_force_f(kin, limbs, q), rtol=1e-9)
     h = 1e-6
     expected = np.zeros(kin.nv)
-    for jname, jidx in kin.joints.items():
+    for _jname, jidx in kin.joints.items():
         qp, qm = q.copy(), q.copy()
         qp[jidx.iq] += h
         qm[jidx.iq] -= h

@@ -41,7 +41,8 @@ class MujocoSim:
         self._act = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in names])
         if np.any(self._act < 0):
             raise ValueError(
-                f"{desc.name}: MJCF lacks actuators for {[n for n, a in zip(names, self._act, strict=True) if a < 0]}"
+                f"{desc.name}: MJCF lacks actuators for "
+                f"{[n for n, a in zip(names, self._act, strict=True) if a < 0]}"
             )
         self._effort = np.array([j.effort for j in desc.joints])
         touch = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"{k}_touch") for k in FOOT_ORDER]

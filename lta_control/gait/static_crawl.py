@@ -100,7 +100,7 @@ class StaticCrawl:
     _goal: np.ndarray | None = None
     _com_from: np.ndarray | None = None
     _com_goal: np.ndarray | None = None
-    _shift_T: float = 0.0
+    _shift_duration: float = 0.0
     _probe: float = 0.0
     cycles_done: int = 0
     legs_done: int = 0
@@ -152,15 +152,15 @@ class StaticCrawl:
                 self._com_from = np.array(com_xy[:2], dtype=float)
                 self._com_goal = shift_target(self._com_from, self.support_triangle(foot), cfg.com_margin)
                 dist = float(np.linalg.norm(self._com_goal - self._com_from))
-                self._shift_T = max(cfg.shift_s, dist / cfg.shift_speed)
+                self._shift_duration = max(cfg.shift_s, dist / cfg.shift_speed)
                 self._probe = 0.0
-            s = _smooth(self.t_phase / self._shift_T)
+            s = _smooth(self.t_phase / self._shift_duration)
             com = (1 - s) * self._com_from + s * self._com_goal
             self.t_phase += dt
             ref = CrawlReference(
                 "shift", None, None, None, stance_all, com, self.base_xy.copy(), self.base_yaw
             )
-            if self.t_phase >= self._shift_T:
+            if self.t_phase >= self._shift_duration:
                 self.phase, self.t_phase = "swing", 0.0
                 self._start = self.feet[foot].copy()
                 self._goal = self._foothold(foot, v, wz)

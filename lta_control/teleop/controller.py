@@ -99,7 +99,8 @@ class TeleopController:
         self.qp_failures = 0
         self.last_error: str | None = None
         self.transitions: list[tuple[str, float]] = [("TS0", 0.0)]
-        self.qp_solve_us = 0.0
+        self.qp_solve_us = 0.0  # task/constraint assembly + daqp, last tick
+        self.kin_update_us = 0.0  # pinocchio kinematics + Jacobians, last tick
         self.tick_us = 0.0
         self.measured: MeasuredState | None = None
         self._foot_orientation = True
@@ -277,7 +278,9 @@ class TeleopController:
         self.measured = measured
         if measured is not None and self.config.base_feedback > 0.0:
             self._base_feedback(measured)
+        tk = time.perf_counter()
         self.kin.update(self.q)
+        self.kin_update_us = (time.perf_counter() - tk) * 1e6
         self._measure(measured)
         hand: HandPose | None = None
         if frame is None:

@@ -259,7 +259,9 @@ class Foot(Strategy):
             inside = signed_margin(c.com_xy(), self.tri) > cfg.ts3_triangle_margin - 0.01
             if self.finishing:
                 self.phase = "done"
-            elif not c.wbc or (s >= 1.0 and inside and c.body_settled()):  # the baseline has no CoM shift: the foot lifts at once (Fig. 3.5)
+            elif not c.wbc or (
+                s >= 1.0 and inside and c.body_settled()
+            ):  # the baseline has no CoM shift: the foot lifts at once (Fig. 3.5)
                 self._lift(hand)
         elif self.phase == "lift":
             s = self._smooth(cfg.ts3_lift_s)
