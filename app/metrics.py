@@ -59,6 +59,7 @@ class SimFrames:
     base_rpy: np.ndarray
     feet: dict[str, np.ndarray]
     com: np.ndarray
+    feet_rot: dict[str, np.ndarray]  # world <- foot (shank) frame
 
 
 class SimKinematics:
@@ -93,7 +94,21 @@ class SimKinematics:
             base_rpy=pin.rpy.matrixToRpy(Rb),
             feet={k: self.data.oMf[f.feet[k]].translation.copy() for k in FOOT_ORDER},
             com=np.array(com),
+            feet_rot={k: self.data.oMf[f.feet[k]].rotation.copy() for k in FOOT_ORDER},
         )
+
+
+def sphere_slip(dp: np.ndarray, R0: np.ndarray, R1: np.ndarray, radius: float) -> np.ndarray:
+    """Part of a sphere foot's centre displacement ``dp`` (m, world) that rolling does not explain.
+
+    A sphere of ``radius`` (m) that rolls without slipping on level ground while its
+    body turns from ``R0`` to ``R1`` (world <- foot) by the rotation vector θ moves
+    its centre by θ × (r ẑ) (ω × r ẑ integrated; exact for a fixed axis, first order
+    otherwise, and stance rotations stay below ~0.3 rad). The remainder is sliding
+    on the ground, or the foot leaving it.
+    """
+    th = pin.log3(R1 @ R0.T)
+    return dp - radius * np.array([th[1], -th[0], 0.0])
 
 
 @dataclass
@@ -117,11 +132,13 @@ class ReplayMetrics:
     deadline_misses: int = 0
     stance_drift_max: float = 0.0
     stance_drift_by_strategy: dict[str, float] = field(default_factory=dict)
+    stance_slip_max: float = 0.0
+    stance_slip_by_strategy: dict[str, float] = field(default_factory=dict)
     halted_ee_drift_max: float = 0.0
     halted_ee_by_strategy: dict[str, float] = field(default_factory=dict)
     com_margin_min: float = float("inf")
     min_manipulability: float = float("inf")
-    _foot_latch: dict[str, tuple[float, np.ndarray | None]] = field(default_factory=dict)
+    _foot_latch: dict[str, tuple[float, tuple[np.ndarray, np.ndarray] | None]] = field(default_factory=dict)
     _ee_latch: tuple[float, np.ndarray | None] | None = None
     _strategy: str = ""
 
@@ -177,15 +194,21 @@ class ReplayMetrics:
         for k in list(self._foot_latch):
             if k not in ctl.stance:
                 del self._foot_latch[k]
+        r = ctl.desc.foot_radius
         for k in ctl.stance:
-            t0, p0 = self._foot_latch.setdefault(k, (t, None))
-            if p0 is None:
+            t0, latch = self._foot_latch.setdefault(k, (t, None))
+            if latch is None:
                 if t - t0 >= SETTLE_S:
-                    self._foot_latch[k] = (t0, fr.feet[k].copy())
+                    self._foot_latch[k] = (t0, (fr.feet[k].copy(), fr.feet_rot[k].copy()))
                 continue
-            d = float(np.linalg.norm(fr.feet[k] - p0)) * 1e3
+            p0, R0 = latch
+            dp = fr.feet[k] - p0
+            d = float(np.linalg.norm(dp)) * 1e3
             self.stance_drift_max = max(self.stance_drift_max, d)
             self.stance_drift_by_strategy[name] = max(self.stance_drift_by_strategy.get(name, 0.0), d)
+            sl = float(np.linalg.norm(sphere_slip(dp, R0, fr.feet_rot[k], r))) * 1e3
+            self.stance_slip_max = max(self.stance_slip_max, sl)
+            self.stance_slip_by_strategy[name] = max(self.stance_slip_by_strategy.get(name, 0.0), sl)
         if "halt:ee" in ctl.ik.constraints:
             if self._ee_latch is None:
                 self._ee_latch = (t, None)
@@ -215,6 +238,11 @@ class ReplayMetrics:
             "stance_foot_drift_mm": {
                 "max": self.stance_drift_max,
                 "by_strategy": dict(sorted(self.stance_drift_by_strategy.items())),
+            },
+            # centre displacement less the rolling of the sphere foot (see _drift)
+            "stance_foot_slip_mm": {
+                "max": self.stance_slip_max,
+                "by_strategy": dict(sorted(self.stance_slip_by_strategy.items())),
             },
             "halted_ee_drift_mm": {
                 "max": self.halted_ee_drift_max,

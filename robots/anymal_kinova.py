@@ -68,7 +68,11 @@ RECIPE = RobotRecipe(
     gripper_closed=0.0,
     groups=(
         JointGroup(LEGS, kp=200.0, kd=5.0, armature=0.03),
-        JointGroup(ARM[:3], kp=600.0, kd=12.0, armature=0.02),
+        # kd 20, not the Z1's 12: with the Jaco's shoulder/elbow inertia (0.22-0.35 kg m²
+        # at home) 12 gives a damping ratio of 0.41-0.53, and joint_2 overshot its
+        # 0.63 rad/s limit in the PD loop (0.66 rad/s while commanded 0.31) in TS2b.
+        # 20 gives 0.68-0.89.
+        JointGroup(ARM[:3], kp=600.0, kd=20.0, armature=0.02),
         JointGroup(ARM[3:], kp=400.0, kd=8.0, armature=0.01),
     ),
     home={k: v for f in FOOT_ORDER for k, v in _leg_home(f).items()} | ARM_HOME,

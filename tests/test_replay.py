@@ -77,7 +77,12 @@ def test_b1_z1_tracking_drift_and_balance_within_issue_limits(b1):
     assert r["ee_tracking_error_mm"]["median"] <= 10.0
     by = r["stance_foot_drift_mm"]["by_strategy"]
     assert max(by[s] for s in STILL) <= 5.0, by
-    assert max(by["TS2b"], by["TS4"]) <= 20.0, by  # stepping: see the issue note
+    # While stepping the body travels over the stance feet and their shanks turn by
+    # ~0.2 rad: a sphere foot then rolls and its centre moves ~r·0.2 without sliding.
+    # What must stay small there is the slip (centre motion less rolling).
+    assert max(by["TS2b"], by["TS4"]) <= 20.0, by
+    slip = r["stance_foot_slip_mm"]["by_strategy"]
+    assert max(slip.values()) <= 5.0, slip
     assert r["halted_ee_drift_mm"]["max"] <= 10.0
     assert r["com_margin_mm"]["min"] > 0.0
     assert r["auto_steps"] >= 1
@@ -100,18 +105,11 @@ def test_b1_z1_report_and_trace_carry_the_documented_fields(b1):
     assert first[1] == "TS0" and float(first[7]) > 0.3  # base height, m
 
 
-# Known gap (issue note): on anymal_kinova the Kinova's joint_2 (hardware limit
-# 0.63 rad/s) is commanded at <= 0.31 rad/s but overshoots to 0.66 rad/s in the PD
-# loop for ~14 ms of TS2b (7 samples at 500 Hz). Position limits hold everywhere.
-VELOCITY_SAMPLES_ALLOWED = {"go2_z1": 0, "anymal_kinova": 10}
-
-
 @pytest.mark.parametrize("robot", ["go2_z1", "anymal_kinova"])
 def test_other_robots_replay_the_same_clip_without_falls(robot):
     r = run_replay(ReplayConfig(CLIP, robot=robot))
     assert r["fell"] is False
-    assert r["joint_position_limit_violations"] == 0
-    assert r["joint_velocity_limit_violations"] <= VELOCITY_SAMPLES_ALLOWED[robot]
+    assert r["joint_limit_violations"] == 0
     assert "TS3a" in visited(r) and "TS4" in visited(r)
 
 
