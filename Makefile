@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install serve test lint bench sample-clip clean
+.PHONY: install browser serve test lint bench screenshot sample-clip clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -15,17 +15,28 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# Debian's Chromium + ChromeDriver drive the console tests (headless; no browser downloads).
+browser:
+	@command -v chromium >/dev/null && command -v chromedriver >/dev/null || \
+		(DEBIAN_FRONTEND=noninteractive apt-get update -q && \
+		 DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium chromium-driver)
+
 serve: install
 	$(VENV)/bin/lta-console serve
 
-test: install
+test: install browser
 	$(PY) -m pytest -q
 
 lint: install
 	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check .
 
-bench: install
+bench: install browser
 	$(PY) bench/wbc_tick.py --json out/bench_wbc_tick.json
+	$(PY) bench/serve_loop.py --json out/bench_serve_loop.json
+
+# The README's console screenshot, taken by the console test in headless Chromium.
+screenshot: install browser
+	LTA_SCREENSHOT=docs/console.png $(PY) -m pytest -q tests/test_console.py -k renders
 
 sample-clip: install
 	$(PY) recordings/make_sample_clip.py --out recordings/sample_all_strategies.bvh

@@ -3,7 +3,7 @@
 Subcommands:
     replay FILE.bvh   drive the simulated robot from a recorded clip, headless, print/write a report
     robots            list the robots in the registry
-    serve             start the operator console (until it lands: headless replay of the sample clip)
+    serve             start the operator console: MuJoCo in real time, browser UI, prints the URL
 """
 
 from __future__ import annotations
@@ -97,13 +97,103 @@ def cmd_robots(args: argparse.Namespace) -> int:
     return 0
 
 
+def _load_serve_config(args: argparse.Namespace):
+    """ServeConfig from ``--config FILE.toml`` (top-level keys of ServeConfig, a
+    ``[teleop]`` table for TeleopConfig), then the CLI flags that were given."""
+    import dataclasses
+    import tomllib
+
+    from app.service import ServeConfig
+    from lta_control.teleop.config import TeleopConfig
+
+    cfg = ServeConfig()
+    if args.config is not None:
+        try:
+            data = tomllib.loads(args.config.read_text())
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            raise ValueError(f"{args.config}: {exc}") from exc
+        teleop = data.pop("teleop", {})
+        known = {f.name for f in dataclasses.fields(ServeConfig)} - {"teleop"}
+        tknown = {f.name for f in dataclasses.fields(TeleopConfig)}
+        for k in data:
+            if k not in known:
+                raise ValueError(f"{args.config}: unknown key {k!r}; known: {sorted(known)}")
+        for k in teleop:
+            if k not in tknown:
+                raise ValueError(f"{args.config}: unknown key teleop.{k!r}")
+        cfg = dataclasses.replace(cfg, **data, teleop=dataclasses.replace(TeleopConfig(), **teleop))
+    for name in ("robot", "mocap", "host", "port", "status_port", "duration_s"):
+        v = getattr(args, name)
+        if v is not None:
+            setattr(cfg, name, v)
+    return cfg
+
+
 def cmd_serve(args: argparse.Namespace) -> int:
-    # The browser console is issue "Operator console"; until then serve runs the headless
-    # replay of the shipped sample clip and prints its report.
-    print("lta-console serve: the browser console is not built yet; replaying the sample clip headless.")
-    args.clip, args.report, args.trace, args.mirror, args.controller = SAMPLE_CLIP, None, None, False, "wbc"
-    args.duration = None
-    return cmd_replay(args)
+    import signal
+    import threading
+
+    from app.service import ServiceError
+    from app.service_process import ServiceProcess
+    from app.status_http import StatusServer
+
+    try:
+        cfg = _load_serve_config(args)
+    except ValueError as exc:
+        print(f"lta-console serve: {exc}", file=sys.stderr)
+        return 2
+    if cfg.host not in ("127.0.0.1", "localhost", "::1"):
+        # The token gate that makes a remote page view-only is not built yet
+        # (issue "Operator console"); until then the console stays on loopback.
+        print(
+            f"lta-console serve: refusing --host {cfg.host}: remote access needs the --token gate, "
+            "which is not implemented yet; use 127.0.0.1 (e.g. through an SSH tunnel)",
+            file=sys.stderr,
+        )
+        return 2
+    try:
+        service = ServiceProcess(cfg)  # the 500 Hz loop, in its own process
+    except ServiceError as exc:
+        print(f"lta-console serve: {exc}", file=sys.stderr)
+        return 2
+    from operator_ui.console import Console
+
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    try:
+        console = Console(service, cfg.host, cfg.port)
+        status = StatusServer(
+            cfg.host,
+            cfg.status_port or cfg.port + 1,
+            lambda: (
+                service.snapshot().to_json()
+                | {
+                    "ui_hz": console.ui_hz,
+                    "clients": console.clients,
+                    "timing": service.snapshot().timing,
+                    "scheduling": service.scene.scheduling,
+                }
+            ),
+        )
+    except OSError as exc:
+        service.stop()
+        print(f"lta-console serve: cannot listen on {cfg.host}:{cfg.port}: {exc}", file=sys.stderr)
+        return 2
+    console.start()
+    status.start()
+    print(
+        f"lta-console: console at http://{cfg.host}:{cfg.port}  (status: http://{cfg.host}:{status.port}/state)"
+    )
+    print(f"lta-console: robot {cfg.robot}, mocap {cfg.mocap}; Ctrl-C to stop", flush=True)
+    while not stop.wait(0.1):
+        if not service.running:
+            break
+    console.stop()
+    status.stop()
+    service.stop()
+    print("lta-console: stopped", flush=True)
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -113,9 +203,15 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     _replay_parser(sub)
     sub.add_parser("robots", help="list the robots in the registry")
-    s = sub.add_parser("serve", help="start the operator console")
-    s.add_argument("--robot", default=registry.DEFAULT, help=f"one of {registry.names()}")
-    s.add_argument("--speed", type=float, default=1.0)
+    s = sub.add_parser("serve", help="start the operator console (MuJoCo in real time + browser UI)")
+    s.add_argument("--robot", default=None, help=f"one of {registry.names()} (default {registry.DEFAULT})")
+    s.add_argument("--backend", default="mujoco", choices=["mujoco"], help="simulation backend")
+    s.add_argument("--mocap", default=None, help="virtual (default) | replay:FILE.bvh")
+    s.add_argument("--host", default=None, help="bind address (default 127.0.0.1)")
+    s.add_argument("--port", type=int, default=None, help="console port (default 8080)")
+    s.add_argument("--status-port", dest="status_port", type=int, default=None, help="JSON status port")
+    s.add_argument("--duration", dest="duration_s", type=float, default=None, help="stop after S seconds")
+    s.add_argument("--config", type=Path, default=None, help="TOML file with ServeConfig fields")
     args = parser.parse_args(argv)
     handler = {"replay": cmd_replay, "robots": cmd_robots, "serve": cmd_serve}[args.command]
     return handler(args)

@@ -21,6 +21,10 @@ class TeleopConfig:
     mu_rotation: float = 1.0
     # eq 3.9 gains, 1/s
     ee_gain: float = 150.0
+    # Cap on the EE task's feedback speed (m/s, rad/s), see FrameTask.max_speed: a
+    # 2 cm hand jump in TS1a otherwise made the body lurch and the feet slip in MuJoCo
+    # (the robot slid 0.5 m back). Binds only for errors above cap/K (3 mm).
+    ee_max_speed: tuple[float, float] = (0.5, 2.0)
     base_gain: float = 40.0
     foot_gain: float = 100.0
     com_gain: float = 10.0

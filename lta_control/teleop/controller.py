@@ -397,6 +397,15 @@ class TeleopController:
         m = self.measured
         return m is None or float(np.linalg.norm(m.base_lin_vel[:2])) < self.config.settle_speed
 
+    def emergency_hold(self) -> None:
+        """Switch to TS0 at once, skipping any exit phase (e-stop). The IK state freezes
+        where it is; the next posture re-anchors from there, so release never jumps."""
+        if self.strategy.name != "TS0" or self.strategy.finishing:
+            self.strategy = make_strategy(self, "TS0")
+            self.transitions.append(("TS0", self.t))
+        self.dq = np.zeros(self.kin.nv)
+        self.joint_task.dq_prev = self.dq
+
     def _switch(self, sel: Selection, hand: HandPose | None) -> None:
         if sel.strategy == self.strategy.name and not self.strategy.finishing:
             self.strategy.update(hand)

@@ -86,7 +86,14 @@ class EndEffector(Strategy):
         cfg = c.config
         c.hold_base(cfg.w_base_hold)
         self.task = c.ik.add_task(
-            FrameTask(c.kin, c.desc.ee_frame, np.full(6, cfg.w_ee), cfg.ee_gain, name="ee")
+            FrameTask(
+                c.kin,
+                c.desc.ee_frame,
+                np.full(6, cfg.w_ee),
+                cfg.ee_gain,
+                name="ee",
+                max_speed=cfg.ee_max_speed,
+            )
         )
         M = c.kin.placement(c.frames.ee)
         self.map = RelativePoseMap(cfg.mu_position, cfg.mu_rotation)

@@ -57,15 +57,27 @@ class FrameTask(Task):
         gain: K in 1/s. With the 500 Hz loop, K·dt must stay below 1.
         p_target: (3,) m, world.  R_target: (3, 3) world <- frame.
         v_target: (6,) feed-forward twist [m/s, rad/s], world axes.
+        max_speed: (linear m/s, angular rad/s) cap on the norm of the feedback term
+            K·e (eq 3.9 has none; default: no cap). A target that jumps (a mocap glitch,
+            a UI nudge) otherwise asks for K·Δx at once (3 m/s for 2 cm at K = 150):
+            every joint saturates, the body lurches and, in MuJoCo, the feet slip.
+            With a cap the frame slews to the new target at that speed instead.
     """
 
     def __init__(
-        self, kin: KinematicModel, frame: str, weights: np.ndarray, gain: float, name: str = ""
+        self,
+        kin: KinematicModel,
+        frame: str,
+        weights: np.ndarray,
+        gain: float,
+        name: str = "",
+        max_speed: tuple[float, float] = (np.inf, np.inf),
     ) -> None:
         self.name = name or f"frame:{frame}"
         self.frame = frame
         self.fid = kin.frame_id(frame)
         self.gain = float(gain)
+        self.max_speed = (float(max_speed[0]), float(max_speed[1]))
         self.set_weights(weights)
         M = kin.placement(self.fid)
         self.p_target = M.translation.copy()
@@ -98,11 +110,20 @@ class FrameTask(Task):
         sel = self._sel
         J = kin.jacobian(self.fid)
         M = kin.placement(self.fid)
-        err = np.zeros(6)
-        err[:3] = self.p_target - M.translation
+        fb = np.zeros(6)
+        fb[:3] = self.gain * (self.p_target - M.translation)
         if self._needs_rotation:
-            err[3:] = pin.log3(self.R_target @ M.rotation.T)
-        b = self.v_target + self.gain * err
+            fb[3:] = self.gain * pin.log3(self.R_target @ M.rotation.T)
+        vmax, wmax = self.max_speed
+        if vmax < np.inf:
+            n = float(np.sqrt(fb[0] * fb[0] + fb[1] * fb[1] + fb[2] * fb[2]))
+            if n > vmax:
+                fb[:3] *= vmax / n
+        if wmax < np.inf:
+            n = float(np.sqrt(fb[3] * fb[3] + fb[4] * fb[4] + fb[5] * fb[5]))
+            if n > wmax:
+                fb[3:] *= wmax / n
+        b = self.v_target + fb
         return J[sel] * self._wcol, b[sel] * self._w
 
 

@@ -1,0 +1,370 @@
+"""The long-running control service behind ``lta-console serve``.
+
+One thread runs the fixed-rate loop: controller at 500 Hz, MuJoCo PD at 1 kHz, in
+wall-clock time. Everything else (the browser console, the status endpoint) talks
+to it in two ways only: commands go into a queue the loop drains at the start of a
+tick, and the loop publishes an immutable :class:`Snapshot` every ``publish_every``
+ticks that readers take without blocking it.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from app.backends.mujoco_sim import MujocoSim
+from lta_control.teleop.config import TeleopConfig
+from lta_control.teleop.controller import TeleopController
+from lta_control.teleop.operator_frame import OperatorFrame
+from lta_control.types import JointCommand
+from lta_control.wbc.constraints import signed_margin
+from mocap_adapters.bvh import load_bvh
+from mocap_adapters.bvh_source import BvhReplaySource
+from mocap_adapters.skeleton import check_drivable
+from mocap_adapters.virtual_hands import VirtualHands
+from robots import registry
+from robots.description import FOOT_ORDER
+
+
+class ServiceError(Exception):
+    """Bad service configuration (unknown robot, undrivable clip, bad mocap spec)."""
+
+
+@dataclass
+class ServeConfig:
+    """``lta-console serve`` options.
+
+    mocap: ``virtual`` (console-driven hands) or ``replay:FILE`` (a BVH clip, looped).
+    host/port: the console's address (127.0.0.1 unless told otherwise); the JSON
+    status endpoint listens on ``status_port`` (default port + 1) on the same host.
+    duration_s: stop by itself after this much wall time (None: until signalled).
+    """
+
+    robot: str = registry.DEFAULT
+    mocap: str = "virtual"
+    host: str = "127.0.0.1"
+    port: int = 8080
+    status_port: int | None = None
+    duration_s: float | None = None
+    publish_every: int = 16  # ticks between snapshots: 500 / 16 = 31 Hz
+    teleop: TeleopConfig = field(default_factory=TeleopConfig)
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """What the loop last published. Positions in the world frame, metres."""
+
+    t: float
+    strategy: str
+    phase: str
+    left_code: tuple[int, ...] | None
+    right_code: tuple[int, ...] | None
+    estop: bool
+    paused: bool
+    ee: np.ndarray
+    ee_target: np.ndarray | None
+    base_pos: np.ndarray
+    base_quat_wxyz: np.ndarray
+    feet: dict[str, np.ndarray]
+    stance: tuple[str, ...]
+    contacts: tuple[bool, ...]
+    com: np.ndarray
+    com_margin_mm: float | None
+    body_xpos: np.ndarray  # (nbody, 3) MuJoCo body positions, world
+    body_xquat: np.ndarray  # (nbody, 4) w x y z
+    tick_us: float
+    qp_us: float
+    loop_hz: float
+    ticks: int
+    deadline_misses: int
+    qp_failures: int
+    last_error: str | None
+    mocap_age_s: float
+    ee_error_mm: float | None
+    replay_t: float | None
+    hand: np.ndarray | None = None  # virtual right hand, hip frame (m)
+    timing: dict = field(default_factory=dict)  # ControlService.timing(), refreshed ~1 Hz
+
+    def to_json(self) -> dict:
+        """JSON-friendly summary (no geometry)."""
+        return {
+            "t": self.t,
+            "strategy": self.strategy,
+            "phase": self.phase,
+            "left_code": "".join(map(str, self.left_code)) if self.left_code else None,
+            "right_code": "".join(map(str, self.right_code)) if self.right_code else None,
+            "estop": self.estop,
+            "paused": self.paused,
+            "ee": self.ee.tolist(),
+            "ee_target": None if self.ee_target is None else self.ee_target.tolist(),
+            "base_pos": self.base_pos.tolist(),
+            "feet": {k: v.tolist() for k, v in self.feet.items()},
+            "stance": list(self.stance),
+            "contacts": list(self.contacts),
+            "com": self.com.tolist(),
+            "com_margin_mm": self.com_margin_mm,
+            "tick_us": self.tick_us,
+            "qp_us": self.qp_us,
+            "loop_hz": self.loop_hz,
+            "ticks": self.ticks,
+            "deadline_misses": self.deadline_misses,
+            "qp_failures": self.qp_failures,
+            "last_error": self.last_error,
+            "mocap_age_s": self.mocap_age_s,
+            "ee_error_mm": self.ee_error_mm,
+            "replay_t": self.replay_t,
+            "hand": None if self.hand is None else self.hand.tolist(),
+            "timing": self.timing,
+        }
+
+
+class ControlService:
+    """Owns the robot, controller, simulation and mocap source; runs the loop thread."""
+
+    def __init__(self, cfg: ServeConfig) -> None:
+        if cfg.robot not in registry.names():
+            raise ServiceError(f"unknown robot {cfg.robot!r}; choose one of {registry.names()}")
+        self.cfg = cfg
+        self.desc = registry.get(cfg.robot)
+        self.hands = VirtualHands()
+        self.replay: BvhReplaySource | None = None
+        if cfg.mocap.startswith("replay:"):
+            self.replay = self._load_replay(Path(cfg.mocap[len("replay:") :]))
+        elif cfg.mocap != "virtual":
+            raise ServiceError(f"--mocap must be 'virtual' or 'replay:FILE', got {cfg.mocap!r}")
+        self.ctl = TeleopController(self.desc, cfg.teleop)
+        q0 = self.ctl.frames.home_q()
+        self.sim = MujocoSim(self.desc, np.concatenate([q0[:7], self.ctl.frames.joints_of(q0)]))
+        self._commands: queue.SimpleQueue = queue.SimpleQueue()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._snapshot: Snapshot | None = None
+        self.estop = False
+        self.paused = False
+        self.replay_speed = 1.0
+        self._replay_t = 0.0
+        self.ticks = 0
+        self.deadline_misses = 0
+        self._hold: JointCommand | None = None
+        self._rate_t0 = 0.0
+        self._rate_n = 0
+        self.loop_hz = 0.0
+        self.error: str | None = None  # last loop exception (the loop holds the robot)
+        self._timing: dict = {}
+        self.on_publish: Callable[[Snapshot], None] | None = None  # called in the loop thread
+        self._work_us = np.zeros(30000)  # ring: wall time of each tick's work (µs)
+        self._lateness_us = np.zeros(30000)  # ring: wake-up delay past the tick's start (µs)
+        self._publish()
+
+    # -- commands (any thread) ----------------------------------------------------------
+    def submit(self, kind: str, value: object = None) -> None:
+        """Queue a command for the loop: ``codes`` ((left, right) strings), ``hand``
+        ((position (3,), rotation (3, 3)) hip frame), ``estop`` (bool), ``home``,
+        ``pause`` (bool), ``seek`` (s), ``speed`` (x), ``mu`` (float)."""
+        self._commands.put((kind, value))
+
+    def timing(self) -> dict:
+        """Median / p99 / max of the last (up to) 30000 ticks' work and wake-up lateness, µs."""
+        n = min(self.ticks, self._work_us.size)
+        if n == 0:
+            return {}
+
+        def stats(x: np.ndarray) -> dict[str, float]:
+            return {"median": float(np.median(x)), "p99": float(np.percentile(x, 99)), "max": float(x.max())}
+
+        return {"work_us": stats(self._work_us[:n]), "late_us": stats(self._lateness_us[:n])}
+
+    def snapshot(self) -> Snapshot:
+        snap = self._snapshot
+        assert snap is not None
+        return snap
+
+    # -- lifecycle ----------------------------------------------------------------------
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._run, name="control-loop", daemon=True)
+        self._thread.start()
+
+    def run_here(self) -> None:
+        """Run the loop in the calling thread until :meth:`stop` (or ``duration_s``)."""
+        self._run()
+
+    def stop(self, timeout: float = 2.0) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+
+    @property
+    def running(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    # -- the loop -----------------------------------------------------------------------
+    def _load_replay(self, path: Path) -> BvhReplaySource:
+        clip = load_bvh(path)
+        reason = check_drivable(clip)
+        if reason is not None:
+            raise ServiceError(f"{path}: {reason}")
+        return BvhReplaySource(clip)
+
+    def _apply_commands(self) -> None:
+        while True:
+            try:
+                kind, value = self._commands.get_nowait()
+            except queue.Empty:
+                return
+            if kind == "estop":
+                self.estop = bool(value)
+                if self.estop:
+                    self.ctl.emergency_hold()
+                    self._hold = None
+            elif kind == "codes":
+                left, right = value  # type: ignore[misc]
+                self.hands.set_codes(left, right)
+            elif kind == "hand":
+                p, R = value  # type: ignore[misc]
+                self.hands.set_right(p, R)
+            elif kind == "home":
+                self.hands.set_codes("11111", "11111")
+            elif kind == "pause":
+                self.paused = bool(value)
+            elif kind == "seek" and self.replay is not None:
+                self._replay_t = min(max(float(value), 0.0), self.replay.duration)  # type: ignore[arg-type]
+            elif kind == "speed":
+                self.replay_speed = max(0.05, float(value))  # type: ignore[arg-type]
+            elif kind == "mu":
+                # Takes effect on the next strategy entry (eq 3.14 anchors with μ).
+                self.ctl.config.mu_position = float(value)  # type: ignore[arg-type]
+            elif kind == "load":
+                self.replay = value  # type: ignore[assignment]
+                self._replay_t = 0.0
+
+    def _frame(self, t: float, dt: float) -> OperatorFrame | None:
+        if self.replay is None:
+            return self.hands.frame_at(t)
+        if self.paused:
+            return None  # no fresh frame: the controller goes to TS0 after its timeout
+        self._replay_t += dt * self.replay_speed
+        if self._replay_t > self.replay.duration:
+            self._replay_t = 0.0  # loop
+        f = self.replay.frame_at(self._replay_t)
+        return OperatorFrame(
+            t, f.right_hand, f.left_hand, f.head_rotation, f.right_flexion, f.left_flexion, f.valid
+        )
+
+    def _hold_command(self) -> JointCommand:
+        """E-stop: PD on the current measured joints with zero velocity (damped hold)."""
+        if self._hold is None:
+            f = self.ctl.frames
+            q = self.sim.joint_positions()
+            n = q.size
+            self._hold = JointCommand(q=q, dq=np.zeros(n), tau_ff=np.zeros(n), kp=f.kp.copy(), kd=f.kd.copy())
+            # keep gravity compensation so the hold does not sag
+            stance = [f.feet[k] for k in self.ctl.stance]
+            self.ctl.kin.update(self.ctl.q)
+            tau = self.ctl.feedforward.torques(self.ctl.q, stance)
+            self._hold.tau_ff[:] = tau[f.iv - 6]
+        return self._hold
+
+    def _run(self) -> None:
+        dt = self.cfg.teleop.dt
+        t = 0.0
+        wall0 = time.perf_counter()
+        deadline = wall0
+        self._rate_t0, self._rate_n = wall0, 0
+        while not self._stop.is_set():
+            t_start = time.perf_counter()
+            self._lateness_us[self.ticks % self._lateness_us.size] = (t_start - deadline) * 1e6
+            self._apply_commands()
+            try:
+                if self.estop:
+                    cmd = self._hold_command()
+                else:
+                    cmd = self.ctl.step(t, self._frame(t, dt), self.sim.state())
+                self.sim.apply(cmd, dt)
+            except Exception as exc:
+                self.error = f"{type(exc).__name__}: {exc}"
+                self.estop = True
+                self.ctl.emergency_hold()
+                self._hold = None
+            t += dt
+            self._work_us[self.ticks % self._work_us.size] = (time.perf_counter() - t_start) * 1e6
+            self.ticks += 1
+            if self.ticks % 500 == 0:
+                self._timing = self.timing()
+            if self.ticks % self.cfg.publish_every == 0:
+                self._publish()
+            deadline += dt
+            now = time.perf_counter()
+            if now > deadline:
+                self.deadline_misses += 1
+                if now - deadline > 0.05:  # far behind (debugger, suspend): resynchronise
+                    deadline = now
+            else:
+                time.sleep(deadline - now)
+            if self.cfg.duration_s is not None and time.perf_counter() - wall0 >= self.cfg.duration_s:
+                break
+        self._publish()
+
+    def _publish(self) -> None:
+        ctl, sim = self.ctl, self.sim
+        now = time.perf_counter()
+        self._rate_n += 1
+        if now - self._rate_t0 >= 1.0:
+            self.loop_hz = self._rate_n * self.cfg.publish_every / (now - self._rate_t0)
+            self._rate_t0, self._rate_n = now, 0
+        q = sim.pin_configuration()
+        m = ctl._meas_data
+        feet = dict(ctl.measured_feet) if ctl.measured_feet is not None else {}
+        com = ctl.measured_com if ctl.measured_com is not None else ctl.kin.com
+        ee = m.oMf[ctl.frames.ee].translation.copy() if ctl.measured_feet is not None else np.zeros(3)
+        margin = None
+        if len(ctl.stance) >= 3 and feet:
+            margin = signed_margin(com[:2], np.array([feet[k][:2] for k in ctl.stance])) * 1e3
+        target = ctl.targets.get("ee")
+        ee_err = None
+        if target is not None and ctl.strategy_name.startswith("TS1"):
+            ee_err = float(np.linalg.norm(target[0] - ee)) * 1e3
+        sel = ctl.selector
+        d = sim.data
+        self._snapshot = Snapshot(
+            t=ctl.t,
+            strategy=ctl.strategy_name,
+            phase=str(getattr(ctl.strategy, "phase", "")),
+            left_code=getattr(sel, "left_code", None),
+            right_code=getattr(sel, "right_code", None),
+            estop=self.estop,
+            paused=self.paused,
+            ee=ee,
+            ee_target=None if target is None else np.array(target[0]),
+            base_pos=q[:3].copy(),
+            base_quat_wxyz=np.array([q[6], q[3], q[4], q[5]]),
+            feet={k: np.asarray(v).copy() for k, v in feet.items()},
+            stance=tuple(ctl.stance),
+            contacts=tuple(bool(c) for c in sim.state().foot_contact) if self.ticks else (True,) * 4,
+            com=np.asarray(com).copy(),
+            com_margin_mm=margin,
+            body_xpos=d.xpos.copy(),
+            body_xquat=d.xquat.copy(),
+            tick_us=ctl.tick_us,
+            qp_us=ctl.qp_solve_us,
+            loop_hz=self.loop_hz,
+            ticks=self.ticks,
+            deadline_misses=self.deadline_misses,
+            qp_failures=ctl.qp_failures,
+            last_error=self.error or ctl.last_error,
+            mocap_age_s=0.0 if not self.paused else float("inf"),
+            ee_error_mm=ee_err,
+            replay_t=self._replay_t if self.replay is not None else None,
+            hand=self.hands.right.position.copy() if self.replay is None else None,
+            timing=self._timing,
+        )
+        if self.on_publish is not None:
+            self.on_publish(self._snapshot)
+
+
+__all__ = ["FOOT_ORDER", "ControlService", "ServeConfig", "ServiceError", "Snapshot"]

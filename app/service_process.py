@@ -1,0 +1,165 @@
+"""The control loop in its own process, so the UI never shares its GIL.
+
+With the loop as a thread next to viser's server and the redraw thread, 10 % of the
+2 ms deadlines were missed with no browser and 39 % with one (bench/serve_loop.py,
+2-core machine): every UI message is Python work that holds the interpreter. Here
+the child process runs :class:`~app.service.ControlService` in its main thread; the
+parent gets static scene data once, then snapshots through a pipe that a reader
+thread drains (the loop never blocks on a slow parent), and sends commands on a
+queue that a thread in the child forwards to ``ControlService.submit``.
+"""
+
+from __future__ import annotations
+
+import gc
+import multiprocessing as mp
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.service import ControlService, ServeConfig, ServiceError, Snapshot
+
+
+@dataclass(frozen=True)
+class SceneInfo:
+    """What the console needs once: the MuJoCo geoms to draw and a few settings."""
+
+    geom_type: np.ndarray
+    geom_size: np.ndarray
+    geom_rgba: np.ndarray
+    geom_bodyid: np.ndarray
+    geom_pos: np.ndarray  # in the body frame
+    geom_quat: np.ndarray  # w x y z, in the body frame
+    has_replay: bool
+    mu_position: float
+    robot: str
+    scheduling: str
+
+
+def _realtime_priority() -> str:
+    """Give the loop process real-time scheduling where allowed (root / CAP_SYS_NICE).
+
+    On the 2-core test machine a headless Chromium rendering WebGL in software took
+    the CPU from the loop: 36 % of deadlines missed at normal priority. SCHED_FIFO
+    lets the loop preempt it; the loop sleeps ~75 % of each tick, so nothing starves.
+    """
+    import os
+
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
+        return "SCHED_FIFO 10"
+    except (AttributeError, PermissionError, OSError):
+        pass
+    try:
+        os.nice(-10)
+        return "nice -10"
+    except (AttributeError, PermissionError, OSError):
+        return "normal (no permission for real-time scheduling)"
+
+
+def _child(cfg: ServeConfig, commands: mp.Queue, snapshots, ready) -> None:
+    scheduling = _realtime_priority()
+    try:
+        svc = ControlService(cfg)
+    except Exception as exc:  # reported to the parent, which exits non-zero
+        ready.send(("error", str(exc)))
+        return
+    m = svc.sim.model
+    ready.send(
+        (
+            "ready",
+            SceneInfo(
+                m.geom_type.copy(),
+                m.geom_size.copy(),
+                m.geom_rgba.copy(),
+                m.geom_bodyid.copy(),
+                m.geom_pos.copy(),
+                m.geom_quat.copy(),
+                svc.replay is not None,
+                svc.ctl.config.mu_position,
+                svc.desc.name,
+                scheduling,
+            ),
+        )
+    )
+    svc.on_publish = snapshots.send
+    # A full (generation 2) collection walks every object the robot models own and took
+    # several ms mid-tick; freeze what exists now and collect the young generations only.
+    gc.collect()
+    gc.freeze()
+    gc.set_threshold(50_000, 50, 1_000_000)
+
+    def forward() -> None:
+        while True:
+            kind, value = commands.get()
+            if kind == "stop":
+                svc.stop(timeout=0.0)
+                return
+            svc.submit(kind, value)
+
+    threading.Thread(target=forward, name="commands", daemon=True).start()
+    svc.run_here()
+    snapshots.send(None)  # end of stream
+
+
+class ServiceProcess:
+    """Parent-side handle: ``submit``, ``snapshot``, ``running``, ``stop``; ``scene`` info."""
+
+    def __init__(self, cfg: ServeConfig, start_timeout: float = 120.0) -> None:
+        ctx = mp.get_context("spawn")
+        self._commands: mp.Queue = ctx.Queue()
+        recv, send = ctx.Pipe(duplex=False)
+        ready_recv, ready_send = ctx.Pipe(duplex=False)
+        self._proc = ctx.Process(
+            target=_child, args=(cfg, self._commands, send, ready_send), name="lta-control", daemon=True
+        )
+        self._proc.start()
+        send.close()
+        ready_send.close()
+        if not ready_recv.poll(start_timeout):
+            self._proc.kill()
+            raise ServiceError("the control process did not start")
+        kind, payload = ready_recv.recv()
+        if kind == "error":
+            self._proc.join(5)
+            raise ServiceError(payload)
+        self.scene: SceneInfo = payload
+        self._recv = recv
+        self._latest: Snapshot | None = None
+        self._have = threading.Event()
+        self._reader = threading.Thread(target=self._read, name="snapshots", daemon=True)
+        self._reader.start()
+        if not self._have.wait(start_timeout):
+            raise ServiceError("the control process published no state")
+
+    def _read(self) -> None:
+        while True:
+            try:
+                snap = self._recv.recv()
+            except (EOFError, OSError):
+                return
+            if snap is None:
+                return
+            self._latest = snap
+            self._have.set()
+
+    def submit(self, kind: str, value: object = None) -> None:
+        self._commands.put((kind, value))
+
+    def snapshot(self) -> Snapshot:
+        assert self._latest is not None
+        return self._latest
+
+    @property
+    def running(self) -> bool:
+        return self._proc.is_alive()
+
+    def stop(self, timeout: float = 2.0) -> None:
+        if self._proc.is_alive():
+            self._commands.put(("stop", None))
+            self._proc.join(timeout)
+        if self._proc.is_alive():
+            self._proc.kill()
+            self._proc.join(1.0)
+        self._reader.join(1.0)

@@ -1,0 +1,131 @@
+"""Real-time loop of ``lta-console serve``, with and without a browser on the console.
+
+    python bench/serve_loop.py [--seconds 60] [--robot b1_z1] [--json out/bench_serve_loop.json]
+
+Starts the service as a subprocess replaying the shipped sample clip (so the loop
+runs the real strategies, QP included, and the UI has motion to draw), once with no
+browser and once with headless Debian Chromium connected, and reads its status endpoint:
+loop rate, missed 2 ms deadlines, per-tick work and wake-up lateness (median, p99,
+max, over the service's last 30000 ticks), and the console's redraw rate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+import urllib.request
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+CLIP = REPO / "recordings" / "sample_all_strategies.bvh"
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _state(port: int) -> dict:
+    with urllib.request.urlopen(f"http://127.0.0.1:{port}/state", timeout=5) as r:
+        return json.loads(r.read())
+
+
+def run(seconds: float, robot: str, with_browser: bool) -> dict:
+    port, sport = _free_port(), _free_port()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "serve", "--robot", robot, "--port", str(port),
+         "--status-port", str(sport), "--mocap", f"replay:{CLIP}"],
+        cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    )  # fmt: skip
+    ready = threading.Event()
+
+    def read() -> None:
+        for line in proc.stdout:  # type: ignore[union-attr]
+            if "console at http://" in line:
+                ready.set()
+
+    threading.Thread(target=read, daemon=True).start()
+    if not ready.wait(60):
+        proc.kill()
+        raise RuntimeError("serve did not start")
+    driver = None
+    try:
+        if with_browser:
+            from selenium import webdriver
+            from selenium.webdriver.chrome.service import Service
+
+            opts = webdriver.ChromeOptions()
+            opts.binary_location = "/usr/bin/chromium"
+            for a in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                      "--window-size=1000,700"):  # fmt: skip
+                opts.add_argument(a)
+            driver = webdriver.Chrome(options=opts, service=Service("/usr/bin/chromedriver"))
+            driver.get(f"http://127.0.0.1:{port}")
+            t_end = time.monotonic() + 30
+            while _state(sport)["clients"] < 1:
+                if time.monotonic() > t_end:
+                    raise RuntimeError("the browser never connected")
+                time.sleep(0.1)
+        a = _state(sport)
+        ui = []
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < seconds:
+            time.sleep(1.0)
+            ui.append(_state(sport)["ui_hz"])
+        b = _state(sport)
+    finally:
+        if driver is not None:
+            driver.quit()
+        proc.send_signal(signal.SIGINT)
+        proc.wait(10)
+    ticks = b["ticks"] - a["ticks"]
+    misses = b["deadline_misses"] - a["deadline_misses"]
+    ui_sorted = sorted(ui[1:] or ui)
+    return {
+        "browser": with_browser,
+        "seconds": seconds,
+        "ticks": ticks,
+        "loop_hz": ticks / seconds,
+        "deadline_misses": misses,
+        "miss_fraction": misses / max(ticks, 1),
+        "ui_hz_median": ui_sorted[len(ui_sorted) // 2],
+        "ui_hz_min": ui_sorted[0],
+        "timing": b["timing"],
+        "clients": b["clients"],
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--robot", default="b1_z1")
+    ap.add_argument("--json", type=Path)
+    args = ap.parse_args(argv)
+    out = []
+    for with_browser in (False, True):
+        r = run(args.seconds, args.robot, with_browser)
+        out.append(r)
+        w, late = r["timing"]["work_us"], r["timing"]["late_us"]
+        print(
+            f"browser={'yes' if with_browser else 'no ':3}  loop {r['loop_hz']:6.1f} Hz  "
+            f"misses {r['deadline_misses']}/{r['ticks']} ({100 * r['miss_fraction']:.3f} %)  "
+            f"work med/p99/max {w['median']:.0f}/{w['p99']:.0f}/{w['max']:.0f} µs  "
+            f"late med/p99 {late['median']:.0f}/{late['p99']:.0f} µs  "
+            f"UI {r['ui_hz_median']:.1f} Hz (min {r['ui_hz_min']:.1f})"
+        )
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(out, indent=2))
+        print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,293 @@
+"""The browser console (viser): scene, strategy panel, input, controls, status.
+
+The console never touches the controller: callbacks queue commands on the service
+(in its own process, :class:`~app.service_process.ServiceProcess`), and a UI thread
+redraws from the service's latest snapshot at ``ui_hz``.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import trimesh
+import viser
+
+from app.service import Snapshot
+from app.service_process import ServiceProcess
+from lta_control.teleop.hand_code import STRATEGY_CODES
+from mocap_adapters.virtual_hands import RIGHT_HOME
+
+# Shadows cost a software-rendered (GPU-less) browser most of its frame time.
+_NO_SHADOW = {"cast_shadow": False, "receive_shadow": False}
+#: Hip marker (world, m): where the virtual operator's hips stand, behind the robot.
+HIP_MARKER = np.array([-1.0, 0.0, 1.0])
+STRATEGY_COLOURS = {
+    "TS0": "#6b7280",
+    "TS1": "#2563eb",
+    "TS2": "#16a34a",
+    "TS3": "#d97706",
+    "TS4": "#9333ea",
+    "TS5": "#0891b2",
+}
+LOCKS = {
+    "TS0": "everything held (no reference)",
+    "TS1a": "feet halted; EE pose follows the hand",
+    "TS1b": "feet halted; EE orientation follows the hand",
+    "TS1c": "feet halted; EE position follows the hand",
+    "TS2a": "feet halted, EE position halted in the world; base follows the hand",
+    "TS2b": "feet halted, EE pose halted; base follows, automatic steps",
+    "TS3a": "EE halted; CoM shifted; front-right foot follows the hand",
+    "TS3b": "EE halted; CoM shifted; front-left foot follows the hand",
+    "TS3c": "EE halted; CoM shifted; rear-right foot follows the hand",
+    "TS3d": "EE halted; CoM shifted; rear-left foot follows the hand",
+    "TS4": "EE locked to the base; static crawl, velocity from the hand offset",
+    "TS5": "joints driven home",
+}
+
+
+def _legend() -> str:
+    rows = ["| strategy | left | right |", "|---|---|---|"]
+    for (left, right), name in STRATEGY_CODES.items():
+        rows.append(f"| {name} | {''.join(map(str, left))} | {''.join(map(str, right))} |")
+    return "\n".join(rows)
+
+
+def _primitive(typ: int, size: np.ndarray) -> trimesh.Trimesh | None:
+    """Mesh of a MuJoCo primitive geom in its own frame (None: plane or unsupported)."""
+    G = mujoco.mjtGeom
+    if typ == G.mjGEOM_BOX:
+        return trimesh.creation.box(extents=2 * size)
+    if typ == G.mjGEOM_SPHERE:
+        return trimesh.creation.icosphere(subdivisions=2, radius=float(size[0]))
+    if typ == G.mjGEOM_CAPSULE:
+        return trimesh.creation.capsule(height=2 * float(size[1]), radius=float(size[0]), count=[12, 12])
+    if typ == G.mjGEOM_CYLINDER:
+        return trimesh.creation.cylinder(radius=float(size[0]), height=2 * float(size[1]), sections=16)
+    if typ == G.mjGEOM_ELLIPSOID:
+        m = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
+        m.apply_scale(size)
+        return m
+    return None
+
+
+class Console:
+    """Builds the viser UI for one service and keeps it updated."""
+
+    def __init__(self, service: ServiceProcess, host: str, port: int, ui_hz: float = 30.0) -> None:
+        self.service = service
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.server.initial_camera.position = (1.6, -1.9, 1.3)
+        self.server.initial_camera.look_at = (0.0, 0.0, 0.45)
+        self.target_hz = ui_hz
+        self.ui_updates = 0
+        self.ui_hz = 0.0  # measured redraw rate over the last second
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._build_scene()
+        self._build_gui()
+
+    # -- scene ----------------------------------------------------------------------------
+    def _build_scene(self) -> None:
+        s = self.server.scene
+        s.add_grid("/floor", width=6.0, height=6.0, cell_size=0.25)
+        info = self.service.scene
+        self._hand_p = RIGHT_HOME.copy()
+        # One mesh per MuJoCo body (its primitive geoms merged in the body frame): the
+        # browser then gets ~20 pose updates per redraw instead of two per geom.
+        parts: dict[int, list[trimesh.Trimesh]] = {}
+        colours: dict[int, tuple[int, int, int]] = {}
+        for g in range(len(info.geom_type)):
+            mesh = _primitive(int(info.geom_type[g]), info.geom_size[g])
+            if mesh is None:
+                continue
+            T = np.eye(4)
+            T[:3, :3] = trimesh.transformations.quaternion_matrix(info.geom_quat[g])[:3, :3]
+            T[:3, 3] = info.geom_pos[g]
+            mesh.apply_transform(T)
+            b = int(info.geom_bodyid[g])
+            parts.setdefault(b, []).append(mesh)
+            colours.setdefault(b, tuple(int(255 * c) for c in info.geom_rgba[g][:3]))
+        self._bodies: list[tuple[int, viser.SceneNodeHandle]] = []
+        for b, meshes in parts.items():
+            merged = trimesh.util.concatenate(meshes)
+            h = s.add_mesh_simple(
+                f"/robot/b{b}", merged.vertices, merged.faces, color=colours[b], **_NO_SHADOW
+            )
+            self._bodies.append((b, h))
+        self.ee_target = s.add_frame("/targets/ee", axes_length=0.12, axes_radius=0.006, visible=False)
+        self.com_marker = s.add_icosphere("/com", radius=0.025, color=(220, 38, 38))
+        self.polygon = s.add_line_segments(
+            "/support", np.zeros((1, 2, 3)), (250, 204, 21), thickness=0.01, visible=False
+        )
+        self.halt_markers = {
+            k: s.add_icosphere(f"/halts/{k}", radius=0.035, color=(239, 68, 68), opacity=0.4, visible=False)
+            for k in ("FL", "FR", "RL", "RR")
+        }
+        s.add_frame("/hips", axes_length=0.15, axes_radius=0.008, position=tuple(HIP_MARKER))
+        self.hand_gizmo = s.add_transform_controls(
+            "/hips/right_hand", scale=0.25, position=tuple(RIGHT_HOME), disable_rotations=False
+        )
+
+        @self.hand_gizmo.on_update
+        def _(_event) -> None:
+            p = np.array(self.hand_gizmo.position)
+            self._set_hand(p, self.hand_gizmo.wxyz)
+            if hasattr(self, "hand_xyz"):
+                self.hand_xyz.value = tuple(p)
+
+    # -- GUI ------------------------------------------------------------------------------
+    def _build_gui(self) -> None:
+        gui = self.server.gui
+        svc = self.service
+        with gui.add_folder("Strategy"):
+            self.strategy_md = gui.add_markdown("## TS0")
+            self.digits_md = gui.add_markdown("left `-----` right `-----`")
+            self.locks_md = gui.add_markdown(LOCKS["TS0"])
+        with gui.add_folder("Emergency"):
+            self.estop_btn = gui.add_button("E-STOP", color="red", icon=None)
+            self.release_btn = gui.add_button("Release e-stop", disabled=True)
+
+        @self.estop_btn.on_click
+        def _(_e) -> None:
+            svc.submit("estop", True)
+            self.release_btn.disabled = False
+
+        @self.release_btn.on_click
+        def _(_e) -> None:
+            svc.submit("estop", False)
+            self.release_btn.disabled = True
+
+        with gui.add_folder("Virtual hands"):
+            self.posture_buttons = {}
+            for (left, right), name in STRATEGY_CODES.items():
+                lc, rc = "".join(map(str, left)), "".join(map(str, right))
+                b = gui.add_button(f"{name}  L{lc} R{rc}")
+                self.posture_buttons[name] = b
+                b.on_click(lambda _e, lc=lc, rc=rc: svc.submit("codes", (lc, rc)))
+            self.hand_xyz = gui.add_vector3(
+                "right hand (hip frame, m)", tuple(RIGHT_HOME), step=0.01, min=(-1, -1, -1), max=(1, 1, 1)
+            )
+
+            @self.hand_xyz.on_update
+            def _(_e) -> None:
+                self._move_hand(np.array(self.hand_xyz.value, dtype=float))
+
+            nudge = gui.add_button_group("nudge hand 2 cm", ("+x", "-x", "+y", "-y", "+z", "-z"))
+
+            @nudge.on_click
+            def _(e) -> None:
+                axis = "xyz".index(e.target.value[1])
+                p = self._hand_p.copy()
+                p[axis] += 0.02 if e.target.value[0] == "+" else -0.02
+                self._move_hand(p)
+
+        with gui.add_folder("Controls"):
+            home = gui.add_button("Home (TS5)")
+            home.on_click(lambda _e: svc.submit("home"))
+            mu = gui.add_slider("μ (position scale)", 0.1, 3.0, 0.1, svc.scene.mu_position)
+            mu.on_update(lambda _e: svc.submit("mu", mu.value))
+        if svc.scene.has_replay:
+            with gui.add_folder("Replay"):
+                pause = gui.add_checkbox("pause", False)
+                pause.on_update(lambda _e: svc.submit("pause", pause.value))
+                speed = gui.add_slider("speed", 0.1, 3.0, 0.1, 1.0)
+                speed.on_update(lambda _e: svc.submit("speed", speed.value))
+                self.replay_md = gui.add_markdown("t = 0.0 s")
+        with gui.add_folder("Status"):
+            self.status_md = gui.add_markdown("starting")
+        with gui.add_folder("Table 3.1", expand_by_default=False):
+            gui.add_markdown(_legend())
+
+    def _move_hand(self, p: np.ndarray) -> None:
+        """Hand to ``p`` (hip frame, m) from a number field or nudge: gizmo and fields follow."""
+        self.hand_gizmo.position = tuple(p)
+        if not np.allclose(self.hand_xyz.value, p):
+            self.hand_xyz.value = tuple(p)
+        self._set_hand(p, self.hand_gizmo.wxyz)
+
+    def _set_hand(self, p: np.ndarray, wxyz) -> None:
+        q = np.asarray(wxyz, dtype=float)
+        R = np.empty(9)
+        mujoco.mju_quat2Mat(R, q)
+        self._hand_p = np.array(p, dtype=float)
+        self.service.submit("hand", (self._hand_p.copy(), R.reshape(3, 3)))
+
+    # -- update thread --------------------------------------------------------------------
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._run, name="console-ui", daemon=True)
+        self._thread.start()
+
+    @property
+    def clients(self) -> int:
+        return len(self.server.get_clients())
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(1.0)
+        self.server.stop()
+
+    def _run(self) -> None:
+        period = 1.0 / self.target_hz
+        next_t = t_rate = time.perf_counter()
+        n_rate = 0
+        while not self._stop.is_set():
+            self.draw(self.service.snapshot())
+            self.ui_updates += 1
+            n_rate += 1
+            now = time.perf_counter()
+            if now - t_rate >= 1.0:
+                self.ui_hz, t_rate, n_rate = n_rate / (now - t_rate), now, 0
+            next_t = max(next_t + period, now)
+            time.sleep(max(0.0, next_t - time.perf_counter()))
+
+    def draw(self, snap: Snapshot) -> None:
+        with self.server.atomic():
+            for b, h in self._bodies:
+                h.position = tuple(snap.body_xpos[b])
+                h.wxyz = tuple(snap.body_xquat[b])
+            if snap.ee_target is not None:
+                self.ee_target.position = tuple(snap.ee_target)
+                self.ee_target.visible = True
+            else:
+                self.ee_target.visible = False
+            self.com_marker.position = (float(snap.com[0]), float(snap.com[1]), 0.005)
+            pts = [snap.feet[k] for k in snap.stance if k in snap.feet]
+            if len(pts) >= 3:
+                seg = np.array([[pts[i], pts[(i + 1) % len(pts)]] for i in range(len(pts))])
+                seg[:, :, 2] = 0.005
+                self.polygon.points = seg
+                self.polygon.visible = True
+            for k, h in self.halt_markers.items():
+                h.visible = k in snap.stance and k in snap.feet
+                if h.visible:
+                    h.position = tuple(snap.feet[k])
+        colour = STRATEGY_COLOURS.get(snap.strategy[:3], "#6b7280")
+        head = "E-STOP LATCHED" if snap.estop else snap.strategy
+        self.strategy_md.content = f"<h1 style='color:{'#dc2626' if snap.estop else colour}'>{head}</h1>" + (
+            f" phase: {snap.phase}" if snap.phase else ""
+        )
+        lc = "".join(map(str, snap.left_code)) if snap.left_code else "-----"
+        rc = "".join(map(str, snap.right_code)) if snap.right_code else "-----"
+        self.digits_md.content = f"left `{lc}` &nbsp; right `{rc}` (thumb..pinky, 1 = closed)"
+        self.locks_md.content = LOCKS.get(snap.strategy, "")
+        ee = snap.ee
+        err = "-" if snap.ee_error_mm is None else f"{snap.ee_error_mm:.1f} mm"
+        margin = "-" if snap.com_margin_mm is None else f"{snap.com_margin_mm:.0f} mm"
+        contacts = " ".join(k for k, c in zip(("FL", "FR", "RL", "RR"), snap.contacts, strict=True) if c)
+        self.status_md.content = (
+            f"loop **{snap.loop_hz:.0f} Hz**, tick {snap.tick_us:.0f} µs, QP {snap.qp_us:.0f} µs, "
+            f"misses {snap.deadline_misses}/{snap.ticks}  \n"
+            f"EE [{ee[0]:.3f}, {ee[1]:.3f}, {ee[2]:.3f}] m, tracking error {err}, CoM margin {margin}  \n"
+            f"contacts: {contacts or 'none'}; QP failures {snap.qp_failures}"
+            + (f"  \n**error:** {snap.last_error}" if snap.last_error else "")
+        )
+        if snap.replay_t is not None and hasattr(self, "replay_md"):
+            self.replay_md.content = f"t = {snap.replay_t:.1f} s" + (" (paused)" if snap.paused else "")
+
+
+__all__ = ["Console", "Path"]

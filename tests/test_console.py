@@ -1,0 +1,223 @@
+"""``lta-console serve`` as a subprocess, driven by headless Debian Chromium (Selenium).
+
+Server state is read from the service's JSON status endpoint. Waits poll a
+condition with a deadline; none is a fixed sleep.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+import urllib.request
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+from selenium import webdriver
+from selenium.webdriver.chrome.service import Service
+from selenium.webdriver.common.by import By
+
+REPO = Path(__file__).resolve().parents[1]
+CHROMIUM = "/usr/bin/chromium"
+CHROMEDRIVER = "/usr/bin/chromedriver"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def wait_until(pred: Callable[[], object], timeout: float, what: str, every: float = 0.05):
+    deadline = time.monotonic() + timeout
+    while True:
+        v = pred()
+        if v:
+            return v
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+        time.sleep(every)
+
+
+class Served:
+    def __init__(self, *extra: str) -> None:
+        self.port, self.status_port = free_port(), free_port()
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "app.cli", "serve", "--port", str(self.port),
+             "--status-port", str(self.status_port), *extra],
+            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        )  # fmt: skip
+        self.lines: list[str] = []
+        self._ready = threading.Event()
+        threading.Thread(target=self._read, daemon=True).start()
+        if not self._ready.wait(60):
+            self.proc.kill()
+            raise AssertionError("serve did not print its URL:\n" + "".join(self.lines))
+        self.url = f"http://127.0.0.1:{self.port}"
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self.lines.append(line)
+            if "console at http://" in line:
+                self._ready.set()
+
+    def state(self) -> dict:
+        with urllib.request.urlopen(f"http://127.0.0.1:{self.status_port}/state", timeout=5) as r:
+            return json.loads(r.read())
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+
+
+@pytest.fixture(scope="module")
+def served() -> Iterator[Served]:
+    s = Served()
+    yield s
+    s.close()
+
+
+def _browser() -> webdriver.Chrome:
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = CHROMIUM
+    for a in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+              "--window-size=1000,700"):  # fmt: skip
+        opts.add_argument(a)
+    return webdriver.Chrome(options=opts, service=Service(CHROMEDRIVER))
+
+
+@pytest.fixture(scope="module")
+def browser(served) -> Iterator[webdriver.Chrome]:
+    d = _browser()
+    d.get(served.url)
+    yield d
+    d.quit()
+
+
+def click(d: webdriver.Chrome, text: str) -> None:
+    """Click the visible button whose label contains ``text``.
+
+    The click is dispatched in the page (``HTMLElement.click()``: a real click event
+    that the console's React handlers receive). Selenium's emulated mouse click does
+    the same but waits on rendered frames, and a GPU-less Chromium renders the WebGL
+    scene at a few frames per second here: 5-15 s per click instead of ~0.5 s.
+    """
+    done = wait_until(
+        lambda: d.execute_script(
+            "const b = [...document.querySelectorAll('button')]"
+            ".find(b => b.textContent.includes(arguments[0]) && b.offsetParent !== null);"
+            "if (!b) return false; b.click(); return true;",
+            text,
+        ),
+        20,
+        f"button {text!r}",
+    )
+    assert done
+
+
+def test_page_renders_the_robot(served, browser):
+    wait_until(lambda: browser.find_elements(By.TAG_NAME, "canvas"), 30, "the 3D canvas")
+
+    def drawn() -> bool:
+        img = iio.imread(io.BytesIO(browser.get_screenshot_as_png()))
+        canvas = img[:, : img.shape[1] // 2, :3].reshape(-1, 3)  # the scene (left half)
+        return len(np.unique(canvas // 16, axis=0)) > 20 and float(canvas.std()) > 10.0
+
+    wait_until(drawn, 30, "a non-blank scene", every=0.5)
+    assert served.state()["strategy"] == "TS0"
+    out = os.environ.get("LTA_SCREENSHOT")  # `make screenshot` -> docs/console.png for the README
+    if out:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        browser.save_screenshot(out)
+
+
+def test_ts1a_posture_and_hand_nudges_move_the_ee(served, browser):
+    click(browser, "TS1a")
+    wait_until(lambda: served.state()["strategy"] == "TS1a", 10, "TS1a")
+    x0 = served.state()["ee"][0]
+    for _ in range(3):
+        click(browser, "+x")
+    wait_until(lambda: served.state()["ee"][0] - x0 > 0.05, 10, "the EE to move 6 cm forward")
+    click(browser, "TS0")
+    wait_until(lambda: served.state()["strategy"] == "TS0", 10, "TS0")
+
+
+def test_estop_latches_and_blocks_commands_until_released(served, browser):
+    click(browser, "E-STOP")
+    wait_until(lambda: served.state()["estop"], 5, "the e-stop to latch")
+    s0 = served.state()
+    assert s0["strategy"] == "TS0"
+    click(browser, "TS1a")
+    click(browser, "+z")
+    n0 = s0["ticks"]
+    s1 = wait_until(lambda: (s := served.state())["ticks"] > n0 + 600 and s, 10, "1.2 s of loop ticks")
+    assert s1["estop"] and s1["strategy"] == "TS0"
+    assert np.linalg.norm(np.subtract(s1["ee"], s0["ee"])) < 0.005
+    click(browser, "Release")
+    wait_until(lambda: served.state()["strategy"] == "TS1a", 10, "TS1a after release")
+    click(browser, "TS0")
+
+
+def test_loop_runs_in_real_time(served):
+    a = served.state()
+    b = wait_until(lambda: (s := served.state())["ticks"] >= a["ticks"] + 500 and s, 10, "500 ticks")
+    assert 400 <= b["loop_hz"] <= 600, b["loop_hz"]
+
+
+def test_sigint_exits_zero_quickly_and_frees_the_port():
+    s = Served()
+    assert s.state()["ticks"] >= 0
+    t0 = time.monotonic()
+    s.proc.send_signal(signal.SIGINT)
+    rc = s.proc.wait(5)
+    assert rc == 0, "".join(s.lines)
+    assert time.monotonic() - t0 < 2.0
+    for port in (s.port, s.status_port):
+        with socket.socket() as sock:
+            # As a restarted server binds (SO_REUSEADDR passes TIME_WAIT, not a listener).
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            sock.bind(("127.0.0.1", port))  # raises if something still listens
+            sock.listen()
+
+
+def test_refuses_a_remote_bind_without_the_token_gate():
+    p = subprocess.run(
+        [sys.executable, "-m", "app.cli", "serve", "--host", "0.0.0.0", "--duration", "1"],
+        cwd=REPO, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert p.returncode == 2 and "refusing --host 0.0.0.0" in p.stderr
+
+
+def test_replay_mode_drives_the_robot_through_the_clip():
+    s = Served("--mocap", f"replay:{REPO / 'recordings' / 'sample_all_strategies.bvh'}")
+    try:
+        st = wait_until(lambda: (x := s.state())["strategy"] == "TS1a" and x, 40, "the clip's TS1a")
+        assert st["replay_t"] > 1.0 and not st["estop"]
+    finally:
+        s.close()
+
+
+def test_broken_replay_file_is_refused_with_file_and_line(tmp_path):
+    bad = tmp_path / "broken.bvh"
+    bad.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n")
+    p = subprocess.run(
+        [sys.executable, "-m", "app.cli", "serve", "--mocap", f"replay:{bad}", "--port", str(free_port())],
+        cwd=REPO, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert f"{bad}:4" in p.stderr, p.stderr
+    assert "Traceback" not in p.stderr
