@@ -31,6 +31,8 @@ from mocap_adapters.virtual_hands import VirtualHands
 from robots import registry
 from robots.description import FOOT_ORDER
 
+_BINS = 2000  # timing histogram: 10 µs bins, 0-20 ms
+
 
 class ServiceError(Exception):
     """Bad service configuration (unknown robot, undrivable clip, bad mocap spec)."""
@@ -158,8 +160,13 @@ class ControlService:
         self.error: str | None = None  # last loop exception (the loop holds the robot)
         self._timing: dict = {}
         self.on_publish: Callable[[Snapshot], None] | None = None  # called in the loop thread
-        self._work_us = np.zeros(30000)  # ring: wall time of each tick's work (µs)
-        self._lateness_us = np.zeros(30000)  # ring: wake-up delay past the tick's start (µs)
+        # Histograms in 10 µs bins up to 20 ms (last bin: beyond): per-tick work and
+        # wake-up lateness. Percentiles over a ring buffer cost ~2 ms per query, which
+        # itself broke the 2 ms deadline every time it ran in the loop.
+        self._work_hist = np.zeros(_BINS, dtype=np.int64)
+        self._late_hist = np.zeros(_BINS, dtype=np.int64)
+        self._work_max = 0.0
+        self._late_max = 0.0
         self._publish()
 
     # -- commands (any thread) ----------------------------------------------------------
@@ -170,15 +177,22 @@ class ControlService:
         self._commands.put((kind, value))
 
     def timing(self) -> dict:
-        """Median / p99 / max of the last (up to) 30000 ticks' work and wake-up lateness, µs."""
-        n = min(self.ticks, self._work_us.size)
-        if n == 0:
+        """Median / p99 (10 µs bins) / max of every tick's work and wake-up lateness, µs."""
+        if self.ticks == 0:
             return {}
 
-        def stats(x: np.ndarray) -> dict[str, float]:
-            return {"median": float(np.median(x)), "p99": float(np.percentile(x, 99)), "max": float(x.max())}
+        def stats(hist: np.ndarray, peak: float) -> dict[str, float]:
+            c = np.cumsum(hist) / max(int(hist.sum()), 1)
+            return {
+                "median": float(np.searchsorted(c, 0.5) * 10 + 5),
+                "p99": float(np.searchsorted(c, 0.99) * 10 + 5),
+                "max": peak,
+            }
 
-        return {"work_us": stats(self._work_us[:n]), "late_us": stats(self._lateness_us[:n])}
+        return {
+            "work_us": stats(self._work_hist, self._work_max),
+            "late_us": stats(self._late_hist, self._late_max),
+        }
 
     def snapshot(self) -> Snapshot:
         snap = self._snapshot
@@ -278,7 +292,10 @@ class ControlService:
         self._rate_t0, self._rate_n = wall0, 0
         while not self._stop.is_set():
             t_start = time.perf_counter()
-            self._lateness_us[self.ticks % self._lateness_us.size] = (t_start - deadline) * 1e6
+            late = (t_start - deadline) * 1e6
+            self._late_hist[min(max(int(late * 0.1), 0), _BINS - 1)] += 1
+            if late > self._late_max:
+                self._late_max = late
             self._apply_commands()
             try:
                 if self.estop:
@@ -292,7 +309,10 @@ class ControlService:
                 self.ctl.emergency_hold()
                 self._hold = None
             t += dt
-            self._work_us[self.ticks % self._work_us.size] = (time.perf_counter() - t_start) * 1e6
+            work = (time.perf_counter() - t_start) * 1e6
+            self._work_hist[min(int(work * 0.1), _BINS - 1)] += 1
+            if work > self._work_max:
+                self._work_max = work
             self.ticks += 1
             if self.ticks % 500 == 0:
                 self._timing = self.timing()
