@@ -15,7 +15,8 @@ from pathlib import Path
 
 from robots import registry
 
-SAMPLE_CLIP = Path(__file__).resolve().parents[1] / "recordings" / "sample_all_strategies.bvh"
+RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+SAMPLE_CLIP = RECORDINGS / "sample_all_strategies.bvh"
 
 
 def _replay_parser(sub: argparse._SubParsersAction) -> None:
@@ -142,15 +143,18 @@ def cmd_serve(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"lta-console serve: {exc}", file=sys.stderr)
         return 2
+    token = args.token
     if cfg.host not in ("127.0.0.1", "localhost", "::1"):
-        # The token gate that makes a remote page view-only is not built yet
-        # (issue "Operator console"); until then the console stays on loopback.
+        if token is None:
+            import secrets
+
+            token = secrets.token_urlsafe(9)
         print(
-            f"lta-console serve: refusing --host {cfg.host}: remote access needs the --token gate, "
-            "which is not implemented yet; use 127.0.0.1 (e.g. through an SSH tunnel)",
+            f"lta-console serve: WARNING: listening on {cfg.host}, reachable from other machines. "
+            f"Browsers are view-only until they enter the token: {token}",
             file=sys.stderr,
+            flush=True,
         )
-        return 2
     try:
         service = ServiceProcess(cfg)  # the 500 Hz loop, in its own process
     except ServiceError as exc:
@@ -162,7 +166,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
     try:
-        console = Console(service, cfg.host, cfg.port)
+        console = Console(service, cfg.host, cfg.port, token=token, recordings=RECORDINGS)
         status = StatusServer(
             cfg.host,
             cfg.status_port or cfg.port + 1,
@@ -212,6 +216,9 @@ def main(argv: list[str] | None = None) -> int:
     s.add_argument("--status-port", dest="status_port", type=int, default=None, help="JSON status port")
     s.add_argument("--duration", dest="duration_s", type=float, default=None, help="stop after S seconds")
     s.add_argument("--config", type=Path, default=None, help="TOML file with ServeConfig fields")
+    s.add_argument(
+        "--token", default=None, help="browsers must enter it to command (generated for remote hosts)"
+    )
     args = parser.parse_args(argv)
     handler = {"replay": cmd_replay, "robots": cmd_robots, "serve": cmd_serve}[args.command]
     return handler(args)

@@ -31,6 +31,8 @@ from mocap_adapters.virtual_hands import VirtualHands
 from robots import registry
 from robots.description import FOOT_ORDER
 
+#: TeleopConfig fields the console may change while running.
+TUNABLE = frozenset({"ee_gain", "base_gain", "w_ee", "w_base", "w_com", "w_joint"})
 _BINS = 2000  # timing histogram: 10 µs bins, 0-20 ms
 
 
@@ -90,6 +92,7 @@ class Snapshot:
     mocap_age_s: float
     ee_error_mm: float | None
     replay_t: float | None
+    replay_name: str | None = None
     hand: np.ndarray | None = None  # virtual right hand, hip frame (m)
     timing: dict = field(default_factory=dict)  # ControlService.timing(), refreshed ~1 Hz
 
@@ -136,8 +139,11 @@ class ControlService:
         self.desc = registry.get(cfg.robot)
         self.hands = VirtualHands()
         self.replay: BvhReplaySource | None = None
+        self.mirror = False
+        self._clip_path: Path | None = None
         if cfg.mocap.startswith("replay:"):
-            self.replay = self._load_replay(Path(cfg.mocap[len("replay:") :]))
+            self._clip_path = Path(cfg.mocap[len("replay:") :])
+            self.replay = self._load_replay(self._clip_path)
         elif cfg.mocap != "virtual":
             raise ServiceError(f"--mocap must be 'virtual' or 'replay:FILE', got {cfg.mocap!r}")
         self.ctl = TeleopController(self.desc, cfg.teleop)
@@ -242,6 +248,19 @@ class ControlService:
             elif kind == "hand":
                 p, R = value  # type: ignore[misc]
                 self.hands.set_right(p, R)
+            elif kind == "gripper":
+                # the Table 3.1 gesture: left thumb closed (10000) while the right holds a TS1 code
+                _, right = self.hands.codes
+                self.hands.set_codes("10000" if value else "00000", right)
+            elif kind == "mirror":
+                self.mirror = bool(value)
+                if self._clip_path is not None:
+                    self._load(self._clip_path)
+            elif kind == "tune":
+                name, v = value  # type: ignore[misc]
+                self._tune(str(name), float(v))
+            elif kind == "seek_by" and self.replay is not None:
+                self._replay_t = min(max(self._replay_t + float(value), 0.0), self.replay.duration)  # type: ignore[arg-type]
             elif kind == "home":
                 self.hands.set_codes("11111", "11111")
             elif kind == "pause":
@@ -254,8 +273,35 @@ class ControlService:
                 # Takes effect on the next strategy entry (eq 3.14 anchors with μ).
                 self.ctl.config.mu_position = float(value)  # type: ignore[arg-type]
             elif kind == "load":
-                self.replay = value  # type: ignore[assignment]
-                self._replay_t = 0.0
+                if value is None:
+                    self.replay, self._clip_path = None, None  # back to the virtual hands
+                else:
+                    self._load(Path(value))  # type: ignore[arg-type]
+
+    def _load(self, path: Path) -> None:
+        """Switch the input to a BVH clip; a bad file leaves the input as it was and
+        reports ``file:line: reason`` in :attr:`error` (shown by the console)."""
+        try:
+            clip = load_bvh(path)
+            reason = check_drivable(clip, mirror=self.mirror)
+            if reason is not None:
+                raise ServiceError(f"{path}: {reason}")
+            self.replay = BvhReplaySource(clip, mirror=self.mirror)
+        except Exception as exc:  # BvhError, ServiceError, OSError: keep running, tell the operator
+            self.error = str(exc)
+            return
+        self._clip_path, self._replay_t, self.error = path, 0.0, None
+
+    def _tune(self, name: str, value: float) -> None:
+        """Set a TeleopConfig weight/gain; gains also retune the running task at once,
+        weights take effect at the next strategy entry (tasks are built there)."""
+        if name not in TUNABLE:
+            self.error = f"tune: {name!r} is not tunable ({sorted(TUNABLE)})"
+            return
+        setattr(self.ctl.config, name, value)
+        task = {"ee_gain": "ee", "base_gain": "base"}.get(name)
+        if task is not None and task in self.ctl.ik.tasks:
+            self.ctl.ik.tasks[task].gain = value
 
     def _frame(self, t: float, dt: float) -> OperatorFrame | None:
         if self.replay is None:
@@ -380,6 +426,7 @@ class ControlService:
             mocap_age_s=0.0 if not self.paused else float("inf"),
             ee_error_mm=ee_err,
             replay_t=self._replay_t if self.replay is not None else None,
+            replay_name=self._clip_path.name if self._clip_path is not None else None,
             hand=self.hands.right.position.copy() if self.replay is None else None,
             timing=self._timing,
         )

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.service import ControlService, ServeConfig, ServiceError, Snapshot
+from app.service import TUNABLE, ControlService, ServeConfig, ServiceError, Snapshot
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,7 @@ class SceneInfo:
     mu_position: float
     robot: str
     scheduling: str
+    tunables: dict  # initial values of service.TUNABLE
 
 
 def _realtime_priority() -> str:
@@ -80,6 +81,7 @@ def _child(cfg: ServeConfig, commands: mp.Queue, snapshots, ready) -> None:
                 svc.ctl.config.mu_position,
                 svc.desc.name,
                 scheduling,
+                {k: getattr(svc.ctl.config, k) for k in TUNABLE},
             ),
         )
     )

@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 import trimesh
 import viser
+from viser import uplot
 
 from app.service import Snapshot
 from app.service_process import ServiceProcess
@@ -23,6 +24,15 @@ from mocap_adapters.virtual_hands import RIGHT_HOME
 
 # Shadows cost a software-rendered (GPU-less) browser most of its frame time.
 _NO_SHADOW = {"cast_shadow": False, "receive_shadow": False}
+#: Live-tunable TeleopConfig fields: (name, min, max, step). Gains in 1/s, weights eq 3.6.
+_TUNABLES = (
+    ("ee_gain", 10.0, 400.0, 10.0),
+    ("base_gain", 5.0, 200.0, 5.0),
+    ("w_ee", 0.1, 10.0, 0.1),
+    ("w_base", 0.1, 10.0, 0.1),
+    ("w_com", 0.05, 10.0, 0.05),
+    ("w_joint", 0.005, 0.5, 0.005),
+)
 #: Hip marker (world, m): where the virtual operator's hips stand, behind the robot.
 HIP_MARKER = np.array([-1.0, 0.0, 1.0])
 STRATEGY_COLOURS = {
@@ -77,8 +87,21 @@ def _primitive(typ: int, size: np.ndarray) -> trimesh.Trimesh | None:
 class Console:
     """Builds the viser UI for one service and keeps it updated."""
 
-    def __init__(self, service: ServiceProcess, host: str, port: int, ui_hz: float = 30.0) -> None:
+    def __init__(
+        self,
+        service: ServiceProcess,
+        host: str,
+        port: int,
+        ui_hz: float = 30.0,
+        token: str | None = None,
+        recordings: Path | None = None,
+    ) -> None:
         self.service = service
+        # With a token, a browser is view-only until it enters the token in its own
+        # "Access" panel. E-STOP stays live for every viewer: stopping is never gated.
+        self.token = token
+        self._authorized: set[int] = set()
+        self.recordings = recordings
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.server.initial_camera.position = (1.6, -1.9, 1.3)
         self.server.initial_camera.look_at = (0.0, 0.0, 0.45)
@@ -89,6 +112,7 @@ class Console:
         self._thread: threading.Thread | None = None
         self._build_scene()
         self._build_gui()
+        self.server.on_client_connect(self._on_connect)
 
     # -- scene ----------------------------------------------------------------------------
     def _build_scene(self) -> None:
@@ -133,7 +157,9 @@ class Console:
         )
 
         @self.hand_gizmo.on_update
-        def _(_event) -> None:
+        def _(event) -> None:
+            if not self._allowed(event):
+                return
             p = np.array(self.hand_gizmo.position)
             self._set_hand(p, self.hand_gizmo.wxyz)
             if hasattr(self, "hand_xyz"):
@@ -157,7 +183,9 @@ class Console:
             self.release_btn.disabled = False
 
         @self.release_btn.on_click
-        def _(_e) -> None:
+        def _(e) -> None:
+            if not self._allowed(e):
+                return
             svc.submit("estop", False)
             self.release_btn.disabled = True
 
@@ -167,19 +195,23 @@ class Console:
                 lc, rc = "".join(map(str, left)), "".join(map(str, right))
                 b = gui.add_button(f"{name}  L{lc} R{rc}")
                 self.posture_buttons[name] = b
-                b.on_click(lambda _e, lc=lc, rc=rc: svc.submit("codes", (lc, rc)))
+                b.on_click(self._guard(lambda _e, lc=lc, rc=rc: svc.submit("codes", (lc, rc))))
             self.hand_xyz = gui.add_vector3(
                 "right hand (hip frame, m)", tuple(RIGHT_HOME), step=0.01, min=(-1, -1, -1), max=(1, 1, 1)
             )
 
             @self.hand_xyz.on_update
-            def _(_e) -> None:
+            def _(e) -> None:
+                if not self._allowed(e):
+                    return
                 self._move_hand(np.array(self.hand_xyz.value, dtype=float))
 
             nudge = gui.add_button_group("nudge hand 2 cm", ("+x", "-x", "+y", "-y", "+z", "-z"))
 
             @nudge.on_click
             def _(e) -> None:
+                if not self._allowed(e):
+                    return
                 axis = "xyz".index(e.target.value[1])
                 p = self._hand_p.copy()
                 p[axis] += 0.02 if e.target.value[0] == "+" else -0.02
@@ -187,20 +219,97 @@ class Console:
 
         with gui.add_folder("Controls"):
             home = gui.add_button("Home (TS5)")
-            home.on_click(lambda _e: svc.submit("home"))
+            home.on_click(self._guard(lambda _e: svc.submit("home")))
+            gripper = gui.add_button_group("gripper (TS1)", ("close", "open"))
+            gripper.on_click(self._guard(lambda e: svc.submit("gripper", e.target.value == "close")))
             mu = gui.add_slider("μ (position scale)", 0.1, 3.0, 0.1, svc.scene.mu_position)
-            mu.on_update(lambda _e: svc.submit("mu", mu.value))
-        if svc.scene.has_replay:
-            with gui.add_folder("Replay"):
-                pause = gui.add_checkbox("pause", False)
-                pause.on_update(lambda _e: svc.submit("pause", pause.value))
-                speed = gui.add_slider("speed", 0.1, 3.0, 0.1, 1.0)
-                speed.on_update(lambda _e: svc.submit("speed", speed.value))
-                self.replay_md = gui.add_markdown("t = 0.0 s")
+            mu.on_update(self._guard(lambda _e: svc.submit("mu", mu.value)))
+            hand = gui.add_dropdown("control hand", ("right", "left"), initial_value="right")
+            hand.on_update(self._guard(lambda _e: svc.submit("mirror", hand.value == "left")))
+            with gui.add_folder("weights and gains", expand_by_default=False):
+                for name, lo, hi, step in _TUNABLES:
+                    h = gui.add_slider(name, lo, hi, step, float(svc.scene.tunables[name]))
+                    h.on_update(self._guard(lambda _e, n=name, h=h: svc.submit("tune", (n, h.value))))
+        with gui.add_folder("Replay"):
+            files = sorted(p.name for p in self.recordings.glob("*.bvh")) if self.recordings else []
+            pick = gui.add_dropdown("clip (recordings/)", ["(virtual hands)", *files])
+            pick.on_update(
+                self._guard(
+                    lambda _e: svc.submit(
+                        "load", None if pick.value.startswith("(") else self.recordings / pick.value
+                    )
+                )
+            )
+            upload = gui.add_upload_button("upload BVH", mime_type="*/*")
+            upload.on_upload(self._guard(self._on_upload))
+            self.upload_md = gui.add_markdown("")
+            pause = gui.add_checkbox("pause", False)
+            pause.on_update(self._guard(lambda _e: svc.submit("pause", pause.value)))
+            speed = gui.add_slider("speed", 0.1, 3.0, 0.1, 1.0)
+            speed.on_update(self._guard(lambda _e: svc.submit("speed", speed.value)))
+            seek = gui.add_button_group("seek", ("-10 s", "-1 s", "+1 s", "+10 s"))
+            seek.on_click(self._guard(lambda e: svc.submit("seek_by", float(e.target.value.split()[0]))))
+            self.replay_md = gui.add_markdown("virtual hands")
         with gui.add_folder("Status"):
             self.status_md = gui.add_markdown("starting")
+            self._plot_t = np.zeros(0)
+            self._plot = {k: np.zeros(0) for k in ("tick_us", "ee_error_mm", "com_margin_mm")}
+            self.plots = {
+                k: gui.add_uplot(
+                    (np.zeros(1), np.zeros(1)),
+                    (uplot.Series(label="t, s"), uplot.Series(label=k, stroke=c, width=2)),
+                    title=k,
+                    aspect=2.5,
+                )
+                for k, c in (("tick_us", "#2563eb"), ("ee_error_mm", "#16a34a"), ("com_margin_mm", "#d97706"))
+            }
         with gui.add_folder("Table 3.1", expand_by_default=False):
             gui.add_markdown(_legend())
+
+    # -- access -----------------------------------------------------------------------
+    def _allowed(self, event) -> bool:
+        if self.token is None:
+            return True
+        cid = getattr(event, "client_id", None)
+        if cid in self._authorized:
+            return True
+        client = getattr(event, "client", None)
+        if client is not None:
+            client.add_notification("view-only", "enter the access token first", auto_close_seconds=3.0)
+        return False
+
+    def _guard(self, fn):
+        def wrapped(event) -> None:
+            if self._allowed(event):
+                fn(event)
+
+        return wrapped
+
+    def _on_connect(self, client: viser.ClientHandle) -> None:
+        if self.token is None:
+            return
+        with client.gui.add_folder("Access", order=-100):
+            state = client.gui.add_markdown("**view-only**: enter the token printed by `lta-console serve`")
+            field = client.gui.add_text("token", "")
+            unlock = client.gui.add_button("Unlock")
+
+        @unlock.on_click
+        def _(_e) -> None:
+            if field.value.strip() == self.token:
+                self._authorized.add(client.client_id)
+                state.content = "commands enabled"
+            else:
+                state.content = "**wrong token**: view-only"
+
+    def _on_upload(self, event) -> None:
+        """An uploaded BVH is written to recordings/uploads and loaded by the loop."""
+        f = event.target.value
+        dest_dir = (self.recordings or Path(".")) / "uploads"
+        dest_dir.mkdir(parents=True, exist_ok=True)
+        dest = dest_dir / Path(f.name).name
+        dest.write_bytes(f.content)
+        self.upload_md.content = f"loading `{dest.name}` ..."
+        self.service.submit("load", dest)
 
     def _move_hand(self, p: np.ndarray) -> None:
         """Hand to ``p`` (hip frame, m) from a number field or nudge: gizmo and fields follow."""
@@ -286,8 +395,18 @@ class Console:
             f"contacts: {contacts or 'none'}; QP failures {snap.qp_failures}"
             + (f"  \n**error:** {snap.last_error}" if snap.last_error else "")
         )
-        if snap.replay_t is not None and hasattr(self, "replay_md"):
-            self.replay_md.content = f"t = {snap.replay_t:.1f} s" + (" (paused)" if snap.paused else "")
+        if snap.replay_t is not None:
+            self.replay_md.content = f"{snap.replay_name}: t = {snap.replay_t:.1f} s" + (
+                " (paused)" if snap.paused else ""
+            )
+        else:
+            self.replay_md.content = "virtual hands"
+        if self.ui_updates % 6 == 0:  # plots at 5 Hz, last 20 s
+            self._plot_t = np.append(self._plot_t, snap.t)[-100:]
+            for k in self._plot:
+                v = getattr(snap, k)
+                self._plot[k] = np.append(self._plot[k], np.nan if v is None else v)[-100:]
+                self.plots[k].data = (self._plot_t, self._plot[k])
 
 
 __all__ = ["Console", "Path"]

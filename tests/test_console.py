@@ -194,12 +194,73 @@ def test_sigint_exits_zero_quickly_and_frees_the_port():
             sock.listen()
 
 
-def test_refuses_a_remote_bind_without_the_token_gate():
+def test_remote_bind_warns_and_generates_a_token():
     p = subprocess.run(
-        [sys.executable, "-m", "app.cli", "serve", "--host", "0.0.0.0", "--duration", "1"],
-        cwd=REPO, capture_output=True, text=True, timeout=60,
+        [sys.executable, "-m", "app.cli", "serve", "--host", "0.0.0.0", "--duration", "1",
+         "--port", str(free_port()), "--status-port", str(free_port())],
+        cwd=REPO, capture_output=True, text=True, timeout=120,
     )  # fmt: skip
-    assert p.returncode == 2 and "refusing --host 0.0.0.0" in p.stderr
+    assert p.returncode == 0, p.stderr
+    assert "WARNING" in p.stderr and "view-only until they enter the token: " in p.stderr
+    assert len(p.stderr.split("token: ")[1].split()[0]) >= 8
+
+
+def test_view_only_browser_cannot_command_until_it_enters_the_token():
+    s = Served("--token", "s3cret")
+    d = _browser()
+    try:
+        d.get(s.url)
+        click(d, "TS1a")
+        n0 = s.state()["ticks"]
+        st = wait_until(lambda: (x := s.state())["ticks"] > n0 + 500 and x, 10, "1 s of loop ticks")
+        assert st["strategy"] == "TS0" and st["right_code"] == "00000"
+        click(d, "E-STOP")  # stopping is never gated
+        wait_until(lambda: s.state()["estop"], 5, "e-stop from a view-only browser")
+        click(d, "Release")
+        n1 = s.state()["ticks"]
+        st = wait_until(lambda: (x := s.state())["ticks"] > n1 + 500 and x, 10, "1 s of loop ticks")
+        assert st["estop"], "a view-only browser released the e-stop"
+        token_input = "//label[contains(., 'token')]/following::input[1]"
+        field = wait_until(lambda: d.find_elements(By.XPATH, token_input), 20, "the token field")[0]
+        field.send_keys("s3cret")
+        click(d, "Unlock")
+        wait_until(lambda: d.execute_script("return document.body.innerText.includes('commands enabled')"),
+                   20, "the unlock to be acknowledged")  # fmt: skip
+        click(d, "Release")
+        click(d, "TS1a")
+        wait_until(lambda: s.state()["strategy"] == "TS1a", 10, "TS1a once unlocked")
+    finally:
+        d.quit()
+        s.close()
+
+
+def test_second_browser_and_reload_keep_commanding(served, browser):
+    other = _browser()
+    try:
+        other.get(served.url)
+        click(other, "TS1c")
+        wait_until(lambda: served.state()["strategy"] == "TS1c", 10, "TS1c from the second browser")
+        wait_until(lambda: browser.execute_script("return document.body.innerText.includes('TS1c')"),
+                   10, "the first browser to show TS1c")  # fmt: skip
+        other.refresh()
+        click(other, "TS0")
+        wait_until(lambda: served.state()["strategy"] == "TS0", 10, "TS0 after a reload")
+    finally:
+        other.quit()
+
+
+def test_uploaded_broken_bvh_is_reported_with_file_and_line(served, browser, tmp_path):
+    bad = tmp_path / "broken_upload.bvh"
+    bad.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n")
+    inp = wait_until(
+        lambda: browser.find_elements(By.CSS_SELECTOR, "input[type=file]"), 20, "the upload input"
+    )
+    inp[0].send_keys(str(bad))
+    err = wait_until(lambda: served.state()["last_error"], 20, "the load error")
+    assert "broken_upload.bvh:4" in err, err
+    on_page = "return document.body.innerText.includes('broken_upload.bvh:4')"
+    wait_until(lambda: browser.execute_script(on_page), 10, "the error on the page")
+    assert served.state()["replay_t"] is None  # still on the virtual hands
 
 
 def test_replay_mode_drives_the_robot_through_the_clip():
