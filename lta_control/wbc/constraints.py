@@ -217,15 +217,19 @@ def shift_target(point_xy: np.ndarray, vertices_xy: np.ndarray, margin: float) -
     """
     p = np.asarray(point_xy, dtype=float)[:2]
     centroid = np.asarray(vertices_xy, dtype=float)[:, :2].mean(axis=0)
-    if signed_margin(p, vertices_xy) >= margin:
+    N, d = support_halfplanes(vertices_xy, 0.0)
+
+    def depth(x: np.ndarray) -> float:
+        return float(np.min(d - N @ x))
+
+    if depth(p) >= margin:
         return p.copy()
-    if signed_margin(centroid, vertices_xy) <= margin:
+    if depth(centroid) <= margin:
         return centroid
-    lo, hi = 0.0, 1.0  # margin along the segment is concave: bisection finds the first crossing
-    for _ in range(30):
-        mid = 0.5 * (lo + hi)
-        if signed_margin(p + mid * (centroid - p), vertices_xy) >= margin:
-            hi = mid
-        else:
-            lo = mid
-    return p + hi * (centroid - p)
+    # Along the segment each edge's slack is linear in s, so the first s where all of
+    # them reach the margin is the largest per-edge crossing (closed form, no search).
+    a = d - N @ p - margin  # slack beyond the margin at s = 0 (some < 0)
+    b = N @ (p - centroid)  # its rate per unit s (> 0 where a < 0: the centroid end is deep enough)
+    need = a < 0.0
+    s = float(np.max(-a[need] / b[need]))
+    return p + s * (centroid - p)
