@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import gc
 import multiprocessing as mp
+import os
+import queue
 import threading
 from dataclasses import dataclass
 
@@ -45,8 +47,6 @@ def _realtime_priority() -> str:
     the CPU from the loop: 36 % of deadlines missed at normal priority. SCHED_FIFO
     lets the loop preempt it; the loop sleeps ~75 % of each tick, so nothing starves.
     """
-    import os
-
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
         return "SCHED_FIFO 10"
@@ -92,9 +92,17 @@ def _child(cfg: ServeConfig, commands: mp.Queue, snapshots, ready) -> None:
     gc.freeze()
     gc.set_threshold(50_000, 50, 1_000_000)
 
+    parent = os.getppid()
+
     def forward() -> None:
         while True:
-            kind, value = commands.get()
+            try:
+                kind, value = commands.get(timeout=0.5)
+            except queue.Empty:
+                if os.getppid() != parent:  # the parent died without stopping us: stop too
+                    svc.stop(timeout=0.0)
+                    return
+                continue
             if kind == "stop":
                 svc.stop(timeout=0.0)
                 return

@@ -282,3 +282,20 @@ def test_broken_replay_file_is_refused_with_file_and_line(tmp_path):
     assert p.returncode == 2, p.stdout + p.stderr
     assert f"{bad}:4" in p.stderr, p.stderr
     assert "Traceback" not in p.stderr
+
+
+def _children(pid: int) -> list[int]:
+    out: list[int] = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        out += [int(c) for c in (task / "children").read_text().split()]
+    return out
+
+
+def test_control_process_exits_when_the_console_process_is_killed():
+    """No orphaned real-time loop: SIGKILL the parent, its control process must stop."""
+    s = Served()
+    kids = _children(s.proc.pid)
+    assert kids, "serve has no child processes"
+    s.proc.kill()
+    s.proc.wait(5)
+    wait_until(lambda: not any(Path(f"/proc/{k}").exists() for k in kids), 10, "the control process to exit")
