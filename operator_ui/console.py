@@ -345,9 +345,10 @@ class Console:
         next_t = t_rate = time.perf_counter()
         n_rate = 0
         while not self._stop.is_set():
-            self.draw(self.service.snapshot())
-            self.ui_updates += 1
-            n_rate += 1
+            if self.server.get_clients():  # nobody watching: no redraw work
+                self.draw(self.service.snapshot())
+                self.ui_updates += 1
+                n_rate += 1
             now = time.perf_counter()
             if now - t_rate >= 1.0:
                 self.ui_hz, t_rate, n_rate = n_rate / (now - t_rate), now, 0
