@@ -80,6 +80,7 @@ class Snapshot:
     contacts: tuple[bool, ...]
     com: np.ndarray
     com_margin_mm: float | None
+    cop: np.ndarray | None  # centre of pressure on the ground (x, y), m; None in the air
     body_xpos: np.ndarray  # (nbody, 3) MuJoCo body positions, world
     body_xquat: np.ndarray  # (nbody, 4) w x y z
     tick_us: float
@@ -114,6 +115,7 @@ class Snapshot:
             "contacts": list(self.contacts),
             "com": self.com.tolist(),
             "com_margin_mm": self.com_margin_mm,
+            "cop": None if self.cop is None else self.cop.tolist(),
             "tick_us": self.tick_us,
             "qp_us": self.qp_us,
             "loop_hz": self.loop_hz,
@@ -395,6 +397,11 @@ class ControlService:
         ee_err = None
         if target is not None and ctl.strategy_name.startswith("TS1"):
             ee_err = float(np.linalg.norm(target[0] - ee)) * 1e3
+        # CoP on flat ground: the foot positions weighted by their normal forces.
+        forces = sim.foot_forces()
+        cop = None
+        if feet and forces.sum() > 1.0:
+            cop = sum(forces[i] * np.asarray(feet[k])[:2] for i, k in enumerate(FOOT_ORDER)) / forces.sum()
         sel = ctl.selector
         d = sim.data
         self._snapshot = Snapshot(
@@ -414,6 +421,7 @@ class ControlService:
             contacts=tuple(bool(c) for c in sim.state().foot_contact) if self.ticks else (True,) * 4,
             com=np.asarray(com).copy(),
             com_margin_mm=margin,
+            cop=cop,
             body_xpos=d.xpos.copy(),
             body_xquat=d.xquat.copy(),
             tick_us=ctl.tick_us,
@@ -434,4 +442,4 @@ class ControlService:
             self.on_publish(self._snapshot)
 
 
-__all__ = ["FOOT_ORDER", "ControlService", "ServeConfig", "ServiceError", "Snapshot"]
+__all__ = ["ControlService", "ServeConfig", "ServiceError", "Snapshot"]

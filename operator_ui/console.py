@@ -22,6 +22,8 @@ from app.service_process import ServiceProcess
 from lta_control.teleop.hand_code import STRATEGY_CODES
 from mocap_adapters.virtual_hands import RIGHT_HOME
 
+# Scene legend: red ball = CoM projection, blue square = CoP, yellow = support polygon,
+# translucent red = halted feet, axes = EE target.
 # Shadows cost a software-rendered (GPU-less) browser most of its frame time.
 _NO_SHADOW = {"cast_shadow": False, "receive_shadow": False}
 #: Live-tunable TeleopConfig fields: (name, min, max, step). Gains in 1/s, weights eq 3.6.
@@ -144,6 +146,9 @@ class Console:
             self._bodies.append((b, h))
         self.ee_target = s.add_frame("/targets/ee", axes_length=0.12, axes_radius=0.006, visible=False)
         self.com_marker = s.add_icosphere("/com", radius=0.025, color=(220, 38, 38))
+        self.cop_marker = s.add_box(
+            "/cop", dimensions=(0.04, 0.04, 0.004), color=(37, 99, 235), visible=False
+        )
         self.polygon = s.add_line_segments(
             "/support", np.zeros((1, 2, 3)), (250, 204, 21), thickness=0.01, visible=False
         )
@@ -252,6 +257,10 @@ class Console:
             self.replay_md = gui.add_markdown("virtual hands")
         with gui.add_folder("Status"):
             self.status_md = gui.add_markdown("starting")
+            gui.add_markdown(
+                "scene: red ball CoM projection, blue square CoP, yellow support polygon, "
+                "red halos halted feet, axes EE target; the gizmo by the hip marker is the right hand"
+            )
             self._plot_t = np.zeros(0)
             self._plot = {k: np.zeros(0) for k in ("tick_us", "ee_error_mm", "com_margin_mm")}
             self.plots = {
@@ -366,6 +375,9 @@ class Console:
             else:
                 self.ee_target.visible = False
             self.com_marker.position = (float(snap.com[0]), float(snap.com[1]), 0.005)
+            self.cop_marker.visible = snap.cop is not None
+            if snap.cop is not None:
+                self.cop_marker.position = (float(snap.cop[0]), float(snap.cop[1]), 0.003)
             pts = [snap.feet[k] for k in snap.stance if k in snap.feet]
             if len(pts) >= 3:
                 seg = np.array([[pts[i], pts[(i + 1) % len(pts)]] for i in range(len(pts))])

@@ -176,6 +176,11 @@ def test_loop_runs_in_real_time(served):
     a = served.state()
     b = wait_until(lambda: (s := served.state())["ticks"] >= a["ticks"] + 500 and s, 10, "500 ticks")
     assert 400 <= b["loop_hz"] <= 600, b["loop_hz"]
+    # standing still: the centre of pressure lies inside the four feet, near the CoM
+    feet = np.array([b["feet"][k][:2] for k in ("FL", "FR", "RL", "RR")])
+    cop = np.array(b["cop"])
+    assert np.all(cop > feet.min(axis=0)) and np.all(cop < feet.max(axis=0)), (cop, feet)
+    assert np.linalg.norm(cop - np.array(b["com"][:2])) < 0.05
 
 
 def test_sigint_exits_zero_quickly_and_frees_the_port():

@@ -101,6 +101,10 @@ class MujocoSim:
             foot_contact=d.sensordata[self._touch_adr] > self.contact_threshold,
         )
 
+    def foot_forces(self) -> np.ndarray:
+        """(4,) normal contact force per foot in FOOT_ORDER, N (touch sensors)."""
+        return self.data.sensordata[self._touch_adr].copy()
+
     def pin_configuration(self) -> np.ndarray:
         """[base xyz, quat xyzw, joints in desc.joints order] of the simulated robot."""
         d, fq, out = self.data, self._free_q, self._pin_q
