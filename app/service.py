@@ -418,7 +418,7 @@ class ControlService:
             base_quat_wxyz=np.array([q[6], q[3], q[4], q[5]]),
             feet={k: np.asarray(v).copy() for k, v in feet.items()},
             stance=tuple(ctl.stance),
-            contacts=tuple(bool(c) for c in sim.state().foot_contact) if self.ticks else (True,) * 4,
+            contacts=tuple(bool(f > sim.contact_threshold) for f in forces) if self.ticks else (True,) * 4,
             com=np.asarray(com).copy(),
             com_margin_mm=margin,
             cop=cop,

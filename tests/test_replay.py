@@ -23,6 +23,8 @@ ORDER = ["TS1a", "TS1b", "TS1c", "TS2a", "TS2b", "TS3a", "TS3b", "TS3c", "TS3d",
 # Strategies whose feet stand still; in TS2b (automatic steps) and TS4 (crawl) the
 # stance set changes every step and a sphere foot's centre moves as the shank turns.
 STILL = ["TS1a", "TS1b", "TS1c", "TS2a", "TS3a", "TS3b", "TS3c", "TS3d", "TS5"]
+# The column list, written out independently of app.metrics.TRACE_COLUMNS on
+# purpose: importing it would make the header check compare the code with itself.
 TRACE_COLUMNS = [
     "t",
     "strategy",
