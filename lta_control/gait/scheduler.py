@@ -1,0 +1,644 @@
+"""Bio-inspired gait scheduler (BGS, thesis Ch. 4 §4.2.2 and Ch. 5 §5.2.2): contacts, swing
+references and gait transitions, one :meth:`GaitScheduler.update` per control tick.
+
+Pure planning: no I/O, no solver. Every tick the scheduler takes the command
+``U_cmd = [v_x, v_y, ω_z, Γ]`` (:class:`VelocityCommand`) and the estimated base
+state (:class:`BaseState`) and overwrites one preallocated :class:`GaitReference`
+in place. Frames: world (z up) unless a name says base-yaw frame (the world frame
+rotated by the base heading ψ about z). Units: m, s, rad. Leg order is
+``robots.description.FOOT_ORDER`` = (FL, FR, RL, RR).
+
+Phase (eq 4.1): leg 1's phase φ_1 advances by dt/T per tick (T the blended period),
+``φ_i = (φ_1 + θ_i) mod 1``; a leg is in stance while ``φ_i < d`` and swings for
+``φ_i ≥ d`` (stance first, as in the thesis). Stand (d = 1) never swings.
+
+Transitions (:class:`TransitionMethod`) blend period and duty with
+``w1 = 1 − n/D, w2 = n/D`` (eq 4.4) over ``D`` ticks and move the phase offsets by
+eq 4.8. A transition counts ticks from the tick its request is taken (n = 0, the
+output still equals the "from" parameters) to the tick the blend reaches w2 = 1
+(output equals the new row); ``kappa`` is True on exactly those ticks, so a hard
+switch shows ``kappa`` on one tick and lasts 0 ticks.
+
+Swing (Ch. 5): x/y follow a minimum-jerk profile from the lift-off point to the
+Raibert foothold (recomputed every tick, :mod:`lta_control.gait.footholds`); z adds
+``apex · 64 s³(1−s)³`` (peak ``apex`` at s = ½, zero vertical velocity *and*
+acceleration at lift-off and touchdown, smoother than the sin(πs) bump of
+:mod:`static_crawl`). Stance feet hold their touchdown point.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Literal, NamedTuple
+
+import numpy as np
+
+from lta_control.gait.footholds import raibert_foothold
+from lta_control.gait.gait_table import (
+    FROUDE_BOUNDS,
+    GAITS,
+    Gait,
+    GaitError,
+    ladder_index,
+    select_froude_gait,
+)
+
+
+class TransitionMethod(StrEnum):
+    """How the scheduler moves from one gait's parameters to another's.
+
+    hard: instant switch (0 ticks).
+    linear: baseline of thesis §4.3.2: one mean gait period, 1 step per tick, period,
+        duty *and* phase offsets linearly interpolated (offsets numerically, not round
+        the circle: that is the baseline's known weakness).
+    bio: Ch. 4, eqs 4.4-4.8: ``D = ((D_cur + D_new)/2)·C``, ``C = (1 − Ω*/Ω_crit)·C_max``,
+        offsets phased the shortest way round (eq 4.8), eq 4.7 jumps ahead when Ω
+        leaves the current gait's Froude range.
+    arbitrary: Ch. 5, any gait pair: ``C = e^(−2Ω)`` (eq 5.2), n advances by
+        ``δ = 1 + Ω_stab/Ω_stab_next`` per tick (eq 5.3).
+    """
+
+    hard = "hard"
+    linear = "linear"
+    bio = "bio"
+    arbitrary = "arbitrary"
+
+
+@dataclass(frozen=True, kw_only=True)
+class SchedulerConfig:
+    """Timing, geometry and transition settings of the gait scheduler.
+
+    dt: control period, s (thesis: 500 Hz).
+    max_leg_length: h of the Froude number Ω = v²/(g h) (eq 4.2), m.
+    hip_height: h of Ω_stab = g/(h f²) (§5.2.2), m.
+    nominal_base_height: base height above the ground in stance, m; sets the swing apex
+        and the capture-point gain k = sqrt(h/g) of the footholds.
+    nominal_feet: (4, 2) nominal foot offsets (x, y) from the base, base-yaw frame, m,
+        order FL, FR, RL, RR. Stored as a tuple of tuples (hashable, immutable).
+    ground_z: height of the (flat) ground, i.e. of the nominal feet, world z, m.
+    method: transition method. c_max: C_max of eq 4.6, cycles. froude_crit: Ω_crit of eq 4.6.
+    froude_hysteresis: relative band around each Froude boundary for "auto" (0.1 = ±10 %).
+    froude_uses_command: Ω uses max(|v_est|, |v_cmd|) (True) or |v_est| only (False).
+    swing_apex_ratio: swing apex above ground_z as a fraction of nominal_base_height.
+    foothold_limits: (x, y, z) clip of footholds around the nominal foot, base-yaw frame, m.
+    foothold_feedback: Raibert velocity-feedback gain as a multiple of the capture-point
+        gain sqrt(h/g) (1 = the pure capture point; the walker tunes it, see its docstring).
+    g: gravity, m/s².
+    """
+
+    dt: float = 0.002
+    max_leg_length: float
+    hip_height: float
+    nominal_base_height: float
+    nominal_feet: tuple[tuple[float, float], ...]
+    ground_z: float = 0.0
+    method: TransitionMethod = TransitionMethod.bio
+    c_max: float = 2.0
+    froude_crit: float = 1.0
+    froude_hysteresis: float = 0.1
+    froude_uses_command: bool = True
+    swing_apex_ratio: float = 0.25
+    foothold_feedback: float = 1.0
+    foothold_limits: tuple[float, float, float] = (0.3, 0.2, 0.1)
+    g: float = 9.81
+
+    def __post_init__(self) -> None:
+        positive = ("dt", "max_leg_length", "hip_height", "nominal_base_height", "c_max", "froude_crit", "g")
+        for name in positive:
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
+                raise GaitError(f"SchedulerConfig.{name} must be a finite number > 0, got {value!r}")
+        if not (isinstance(self.ground_z, int | float) and math.isfinite(self.ground_z)):
+            raise GaitError(f"SchedulerConfig.ground_z must be a finite number (m), got {self.ground_z!r}")
+        if not 0.0 <= self.froude_hysteresis < 0.5:
+            raise GaitError(
+                f"SchedulerConfig.froude_hysteresis must be in [0, 0.5), got {self.froude_hysteresis!r}"
+            )
+        if not 0.0 < self.swing_apex_ratio < 1.0:
+            raise GaitError(
+                f"SchedulerConfig.swing_apex_ratio must be in (0, 1), got {self.swing_apex_ratio!r}"
+            )
+        try:
+            method = TransitionMethod(self.method)
+        except ValueError:
+            raise GaitError(
+                f"SchedulerConfig.method must be one of {[m.value for m in TransitionMethod]}, "
+                f"got {self.method!r}"
+            ) from None
+        object.__setattr__(self, "method", method)
+        lim = tuple(float(x) for x in self.foothold_limits)
+        if len(lim) != 3 or not all(math.isfinite(x) and x >= 0.0 for x in lim):
+            raise GaitError(
+                f"SchedulerConfig.foothold_limits must be 3 finite values >= 0 (x, y, z m), "
+                f"got {self.foothold_limits!r}"
+            )
+        object.__setattr__(self, "foothold_limits", lim)
+        feet = np.asarray(self.nominal_feet, dtype=float)
+        if feet.shape != (4, 2) or not np.all(np.isfinite(feet)):
+            raise GaitError(
+                f"SchedulerConfig.nominal_feet must be a finite (4, 2) array (FL, FR, RL, RR; x, y m), "
+                f"got shape {feet.shape}: {self.nominal_feet!r}"
+            )
+        object.__setattr__(self, "nominal_feet", tuple((float(x), float(y)) for x, y in feet))
+        for gp in GAITS.values():
+            if gp.period_s < 2.0 * self.dt:
+                raise GaitError(
+                    f"SchedulerConfig.dt={self.dt!r} s is too long for {gp.gait} (T={gp.period_s} s)"
+                )
+
+    @property
+    def swing_apex_m(self) -> float:
+        """Swing apex above ground_z, m."""
+        return self.swing_apex_ratio * self.nominal_base_height
+
+
+@dataclass(frozen=True)
+class VelocityCommand:
+    """U_cmd = [v_x, v_y, ω_z, Γ]: base velocity command and gait request.
+
+    vx, vy: base-yaw frame, m/s. wz: yaw rate, rad/s.
+    gait: a :class:`Gait` (strings are converted) or ``"auto"`` (Froude ladder, Ch. 4).
+    """
+
+    vx: float = 0.0
+    vy: float = 0.0
+    wz: float = 0.0
+    gait: Gait | Literal["auto"] = "auto"
+
+    def __post_init__(self) -> None:
+        for name in ("vx", "vy", "wz"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value)):
+                raise GaitError(f"VelocityCommand.{name} must be a finite number, got {value!r}")
+        if self.gait != "auto" and not isinstance(self.gait, Gait):
+            try:
+                object.__setattr__(self, "gait", Gait(self.gait))
+            except ValueError:
+                raise GaitError(
+                    f"VelocityCommand.gait must be 'auto' or one of {[g.value for g in Gait]}, "
+                    f"got {self.gait!r}"
+                ) from None
+
+
+@dataclass(frozen=True)
+class BaseState:
+    """Estimated base state (from the state estimator).
+
+    position_world: (3,) base position, world, m. yaw: heading ψ, rad.
+    velocity_world: (3,) base linear velocity, world, m/s. yaw_rate: rad/s (carried for
+    completeness; the footholds use the *commanded* yaw rate, as Raibert does).
+    Tuples or numpy arrays; tuples of floats are the fastest to read.
+    """
+
+    position_world: tuple[float, float, float] | np.ndarray = (0.0, 0.0, 0.0)
+    yaw: float = 0.0
+    velocity_world: tuple[float, float, float] | np.ndarray = (0.0, 0.0, 0.0)
+    yaw_rate: float = 0.0
+
+
+class TransitionRecord(NamedTuple):
+    """One completed transition: gaits and the times (s) of its first and last tick."""
+
+    from_gait: Gait
+    to_gait: Gait
+    t_start: float
+    t_end: float
+
+
+#: Float layout of the shared output buffer (see :class:`GaitReference`).
+_BL, _BG, _PH, _SP, _TH, _VR, _FH, _NF = 0, 16, 26, 30, 34, 38, 50, 62
+
+
+@dataclass(eq=False)
+class GaitReference:
+    """The scheduler's output for one tick. One object per scheduler, overwritten in place
+    every tick: copy what you want to keep. Arrays are read-only views of two buffers.
+
+    c_ref: (4,) bool reference contact (True = stance). phase: (4,) φ_i in [0, 1).
+    swing_progress: (4,) s in [0, 1] of the swing (0 for stance legs).
+    p_ref: (4, 3) world foot position references, m. v_ref: (4, 3) their velocities, m/s.
+    foothold: (4, 3) world, m: the swing target (Raibert) for swing legs, the held
+        touchdown point for stance legs.
+    touchdown, liftoff: (4,) bool, True on the tick a leg lands / lifts.
+    beta_L: (16,) [c_ref, p_x, p_y, p_z] (§5.2.2). beta_G: (10,) [c_ref, p_z, Ω_stab, κ].
+    offsets: (4,) blended phase offsets θ_i.
+    kappa: True exactly while a transition is in progress. froude: Ω used by the
+        scheduler (eq 4.2). froude_stab: Ω_stab of the blended period.
+    gait: current ("from") gait; target_gait: requested gait (== gait when idle).
+    blend: w2 of eq 4.4 (1.0 when idle). period_s, duty: blended T (s) and d.
+    t_s: time of this tick, s (tick index · dt).
+    """
+
+    c_ref: np.ndarray
+    phase: np.ndarray
+    swing_progress: np.ndarray
+    p_ref: np.ndarray
+    v_ref: np.ndarray
+    foothold: np.ndarray
+    touchdown: np.ndarray
+    liftoff: np.ndarray
+    beta_L: np.ndarray  # noqa: N815 (thesis symbol β_L)
+    beta_G: np.ndarray  # noqa: N815 (thesis symbol β_G)
+    offsets: np.ndarray
+    kappa: bool = False
+    froude: float = 0.0
+    froude_stab: float = 0.0
+    gait: Gait = Gait.stand
+    target_gait: Gait = Gait.stand
+    blend: float = 1.0
+    period_s: float = 0.0
+    duty: float = 1.0
+    t_s: float = 0.0
+    _floats: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
+    _bools: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
+
+    @classmethod
+    def allocate(cls) -> GaitReference:
+        """Preallocate the buffers and their read-only views."""
+        f = np.zeros(_NF)
+        b = np.zeros(12, dtype=bool)
+
+        def ro(a: np.ndarray) -> np.ndarray:
+            a.flags.writeable = False
+            return a
+
+        return cls(
+            c_ref=ro(b[0:4]),
+            touchdown=ro(b[4:8]),
+            liftoff=ro(b[8:12]),
+            beta_L=ro(f[_BL:_BG]),
+            p_ref=ro(f[_BL + 4 : _BG].reshape(3, 4).T),
+            beta_G=ro(f[_BG:_PH]),
+            phase=ro(f[_PH:_SP]),
+            swing_progress=ro(f[_SP:_TH]),
+            offsets=ro(f[_TH:_VR]),
+            v_ref=ro(f[_VR:_FH].reshape(4, 3)),
+            foothold=ro(f[_FH:_NF].reshape(4, 3)),
+            _floats=f,
+            _bools=b,
+        )
+
+
+def _wrap(x: float) -> float:
+    x %= 1.0
+    return 0.0 if x >= 1.0 else x  # -1e-18 % 1.0 == 1.0 in floating point
+
+
+class GaitScheduler:
+    """Phase-based gait generator with gait transitions (BGS).
+
+    Args:
+        config: :class:`SchedulerConfig`.
+        feet_world: (4, 3) initial foot positions, world, m (FL, FR, RL, RR); all four
+            feet are taken to be in contact at start.
+        gait: initial gait.
+
+    A request for a gait other than the current target starts a transition on that
+    tick. If one is already running it is abandoned (not logged) and the new one starts
+    from the *blended* parameters of the previous tick, so period, duty and offsets stay
+    continuous; its "from" label is whichever gait had the larger weight.
+    With ``gait="auto"`` a new rung is only chosen when no transition is running (while
+    one runs, eq 4.7 speeds it up instead of stacking another, as in the thesis).
+    """
+
+    def __init__(self, config: SchedulerConfig, feet_world: np.ndarray, gait: Gait = Gait.stand) -> None:
+        feet = np.asarray(feet_world, dtype=float)
+        if feet.shape != (4, 3) or not np.all(np.isfinite(feet)):
+            raise GaitError(
+                f"feet_world must be a finite (4, 3) array (FL, FR, RL, RR), got shape {feet.shape}"
+            )
+        try:
+            gait = Gait(gait)
+        except ValueError:
+            raise GaitError(f"gait must be one of {[g.value for g in Gait]}, got {gait!r}") from None
+        cfg = config
+        self.config = cfg
+        self.transitions: list[TransitionRecord] = []
+        self._dt = cfg.dt
+        self._inv_gh = 1.0 / (cfg.g * cfg.max_leg_length)
+        self._stab_k = cfg.g / cfg.hip_height  # Ω_stab = g/(h f²) = (g/h) T²
+        self._k_fb = cfg.foothold_feedback * math.sqrt(cfg.nominal_base_height / cfg.g)
+        self._apex = cfg.swing_apex_m
+        self._nominal = [tuple(n) for n in cfg.nominal_feet]
+        self._tick = 0
+        self._phi1 = 0.0
+        p = GAITS[gait]
+        self._gait = gait
+        self._target = gait
+        self._active = False
+        self._n = 0.0
+        self._D = 0.0
+        self._step = 1.0
+        self._eq47: tuple[bool, float, float, float, float] | None = None
+        self._T0 = self._T1 = self._T = p.period_s
+        self._d0 = self._d1 = self._d = p.duty
+        self._th0 = list(p.offsets)
+        self._th1 = list(p.offsets)
+        self._dth = [0.0, 0.0, 0.0, 0.0]
+        self._th = list(p.offsets)
+        self._w2 = 1.0
+        self._from_label = gait
+        self._t_start = 0.0
+        self._contact = [True, True, True, True]
+        self._hold = [list(map(float, f)) for f in feet]
+        self._lift = [list(h) for h in self._hold]
+        self._goal = [list(h) for h in self._hold]
+        self._last_p = [list(h) for h in self._hold]
+        self._s0 = [0.0, 0.0, 0.0, 0.0]
+        self._last_s = [0.0, 0.0, 0.0, 0.0]
+        self._buf = [0.0] * _NF
+        self._bbuf = [False] * 12
+        self.reference = GaitReference.allocate()
+
+    # ------------------------------------------------------------------ state
+    @property
+    def gait(self) -> Gait:
+        """Current ("from") gait."""
+        return self._gait
+
+    @property
+    def target_gait(self) -> Gait:
+        return self._target
+
+    @property
+    def in_transition(self) -> bool:
+        return self._active
+
+    @property
+    def time_s(self) -> float:
+        """Time of the next tick, s."""
+        return self._tick * self._dt
+
+    # ------------------------------------------------------------ transitions
+    def _begin(self, new: Gait, omega: float, t: float) -> None:
+        cfg = self.config
+        if self._active:  # restart from the blended state of the previous tick
+            from_label = self._target if self._w2 >= 0.5 else self._from_label
+            T0, d0, th0 = self._T, self._d, list(self._th)
+        else:
+            from_label = self._gait
+            p0 = GAITS[from_label]
+            T0, d0, th0 = p0.period_s, p0.duty, list(p0.offsets)
+        p1 = GAITS[new]
+        T1 = p1.period_s
+        dt = self._dt
+        mean_ticks = 0.5 * (T0 + T1) / dt  # (D_current + D_new)/2, eq 4.5
+        method = cfg.method
+        step = 1.0
+        eq47 = None
+        if method is TransitionMethod.hard:
+            D = 0.0
+        elif method is TransitionMethod.linear:
+            D = mean_ticks
+        elif method is TransitionMethod.bio:
+            # eq 4.6; Ω* ≥ Ω_crit gives C ≤ 0: we clamp to a 1-tick transition.
+            C = max(0.0, 1.0 - omega / cfg.froude_crit) * cfg.c_max
+            D = max(1.0, mean_ticks * C)
+            eq47 = self._eq47_bounds(from_label, new)
+        else:  # arbitrary, eqs 5.2, 5.3
+            C = math.exp(-2.0 * omega)
+            D = max(1.0, mean_ticks * C)
+            step = 1.0 + (self._stab_k * T0 * T0) / (self._stab_k * T1 * T1)
+        if method is TransitionMethod.linear:
+            dth = [b - a for a, b in zip(th0, p1.offsets, strict=True)]
+        else:  # eq 4.8 along the shortest way round the phase circle (ties go backwards)
+            dth = [((b - a + 0.5) % 1.0) - 0.5 for a, b in zip(th0, p1.offsets, strict=True)]
+        self._from_label = from_label
+        self._target = new
+        self._active = True
+        self._n = 0.0
+        self._D = D
+        self._step = step
+        self._eq47 = eq47
+        self._T0, self._d0, self._th0 = T0, d0, th0
+        self._T1, self._d1, self._th1 = T1, p1.duty, list(p1.offsets)
+        self._dth = dth
+        self._t_start = t
+
+    @staticmethod
+    def _eq47_bounds(cur: Gait, new: Gait) -> tuple[bool, float, float, float, float] | None:
+        """(up, Ω_cur^lb, Ω_cur^ub, Ω_new^lb, Ω_new^ub) for adjacent ladder gaits, else None.
+
+        Eq 4.7 needs the bounds of the current and the shift-up/-down gait; for a pair
+        that is not adjacent on :data:`FROUDE_LADDER` there are none and n advances 1/tick.
+        """
+        i, j = ladder_index(cur), ladder_index(new)
+        if i is None or j is None or abs(i - j) != 1:
+            return None
+        lb, ub = FROUDE_BOUNDS[cur]
+        nlb, nub = FROUDE_BOUNDS[new]
+        return (j > i, lb, ub, nlb, nub)
+
+    # ------------------------------------------------------------------- tick
+    def update(self, cmd: VelocityCommand, state: BaseState) -> GaitReference:
+        """Advance one tick (dt) and return the (shared, overwritten) :class:`GaitReference`."""
+        cfg = self.config
+        dt = self._dt
+        pos = state.position_world
+        if pos.__class__ is np.ndarray:
+            pos = pos.tolist()
+        vel = state.velocity_world
+        if vel.__class__ is np.ndarray:
+            vel = vel.tolist()
+        bx = pos[0]
+        by = pos[1]
+        yaw = float(state.yaw)
+        vx = vel[0]
+        vy = vel[1]
+        cvx = cmd.vx
+        cvy = cmd.vy
+        cwz = cmd.wz
+        v2 = vx * vx + vy * vy
+        if cfg.froude_uses_command:
+            c2 = cvx * cvx + cvy * cvy
+            if c2 > v2:
+                v2 = c2
+        omega = v2 * self._inv_gh
+        t = self._tick * dt
+
+        # ---- gait request / transition progress
+        req = cmd.gait
+        if req == "auto":
+            req = (
+                self._target
+                if self._active
+                else select_froude_gait(self._target, omega, cfg.froude_hysteresis)
+            )
+        if req is not self._target:
+            self._begin(req, omega, t)  # type: ignore[arg-type]
+        elif self._active:
+            n = self._n + self._step
+            e = self._eq47
+            if e is not None:
+                D = self._D
+                if e[0]:
+                    if omega >= e[2]:
+                        nj = 1.0 + (omega - e[3]) / (e[4] - e[3]) * D
+                        if nj > n:
+                            n = nj
+                elif omega <= e[1]:
+                    nj = 1.0 + (e[4] - omega) / (e[4] - e[3]) * D
+                    if nj > n:
+                        n = nj
+            self._n = n
+        done = False
+        if self._active:
+            D = self._D
+            if self._n >= D - 1e-9 * (D + 1.0):
+                done = True
+                w2 = 1.0
+                T = self._T1
+                d = self._d1
+                th = self._th1
+            else:
+                w2 = self._n / D
+                w1 = 1.0 - w2
+                T = w1 * self._T0 + w2 * self._T1
+                d = w1 * self._d0 + w2 * self._d1
+                th0 = self._th0
+                dth = self._dth
+                th = [_wrap(th0[0] + dth[0] * w2), _wrap(th0[1] + dth[1] * w2)]
+                th.append(_wrap(th0[2] + dth[2] * w2))
+                th.append(_wrap(th0[3] + dth[3] * w2))
+            self._T = T
+            self._d = d
+            self._th = th
+            self._w2 = w2
+        else:
+            w2 = 1.0
+            T = self._T
+            d = self._d
+            th = self._th
+
+        # ---- legs
+        phi1 = self._phi1
+        buf = self._buf
+        bb = self._bbuf
+        contact = self._contact
+        hold = self._hold
+        ground = cfg.ground_z
+        lim_x, lim_y, lim_z = cfg.foothold_limits
+        apex = self._apex
+        k_fb = self._k_fb
+        one_m_d = 1.0 - d
+        for i in range(4):
+            ph = phi1 + th[i]
+            if ph >= 1.0:
+                ph -= 1.0
+            c = ph < d
+            prev = contact[i]
+            if c:
+                h = hold[i]
+                if not prev:  # touchdown: hold the swing target (or, if cut short, where the foot is)
+                    if self._last_s[i] >= 0.95:
+                        g = self._goal[i]
+                        h[0], h[1], h[2] = g[0], g[1], g[2]
+                    else:
+                        lp = self._last_p[i]
+                        h[0], h[1], h[2] = lp[0], lp[1], self._goal[i][2]
+                px, py, pz = h
+                vxr = vyr = vzr = 0.0
+                fx, fy, fz = px, py, pz
+                s = 0.0
+            else:
+                s_raw = (ph - d) / one_m_d
+                if prev:  # lift-off
+                    lift = self._lift[i]
+                    h = hold[i]
+                    lift[0], lift[1], lift[2] = h[0], h[1], h[2]
+                    # a leg can enter swing past s = 0 (duty/offsets moving in a blend, or a
+                    # gait started mid-cycle): rescale the remaining swing to [0, 1] so the
+                    # reference still starts at the lift-off point. A swing entered very late is
+                    # fast; one shorter than a tick ends as a cut-short touchdown in place.
+                    self._s0[i] = s_raw
+                s0 = self._s0[i]
+                rem = 1.0 - s0
+                inv = 1.0 / rem if rem > 1e-6 else 1e6
+                s = (s_raw - s0) * inv
+                if s < 0.0:
+                    s = 0.0
+                elif s > 1.0:
+                    s = 1.0
+                lead = T * (one_m_d * (1.0 - s_raw) + 0.5 * d)
+                nx, ny = self._nominal[i]
+                fx, fy, fz = raibert_foothold(
+                    bx, by, yaw, nx, ny, ground, cvx, cvy, cwz, vx, vy, lead, k_fb, lim_x, lim_y, lim_z
+                )
+                g = self._goal[i]
+                g[0], g[1], g[2] = fx, fy, fz
+                lift = self._lift[i]
+                s2 = s * s
+                u = 1.0 - s
+                u2 = u * u
+                mj = s2 * s * (10.0 + s * (-15.0 + 6.0 * s))
+                dmj = 30.0 * s2 * u2
+                bump = 64.0 * s2 * s * u2 * u
+                dbump = 192.0 * s2 * u2 * (1.0 - 2.0 * s)
+                sdot = inv / (T * one_m_d)  # ds/dt, 1/s (goal motion not differentiated)
+                ex = fx - lift[0]
+                ey = fy - lift[1]
+                ez = fz - lift[2]
+                px = lift[0] + ex * mj
+                py = lift[1] + ey * mj
+                pz = lift[2] + ez * mj + apex * bump
+                vxr = ex * dmj * sdot
+                vyr = ey * dmj * sdot
+                vzr = (ez * dmj + apex * dbump) * sdot
+                lp = self._last_p[i]
+                lp[0], lp[1], lp[2] = px, py, pz
+                self._last_s[i] = s
+            contact[i] = c
+            cf = 1.0 if c else 0.0
+            buf[i] = cf
+            buf[4 + i] = px
+            buf[8 + i] = py
+            buf[12 + i] = pz
+            buf[16 + i] = cf
+            buf[20 + i] = pz
+            buf[26 + i] = ph
+            buf[30 + i] = s
+            buf[34 + i] = th[i]
+            j = 38 + 3 * i
+            buf[j] = vxr
+            buf[j + 1] = vyr
+            buf[j + 2] = vzr
+            j += 12
+            buf[j] = fx
+            buf[j + 1] = fy
+            buf[j + 2] = fz
+            bb[i] = c
+            bb[4 + i] = c and not prev
+            bb[8 + i] = prev and not c
+
+        stab = self._stab_k * T * T
+        active = self._active
+        buf[24] = stab
+        buf[25] = 1.0 if active else 0.0
+        ref = self.reference
+        ref._floats[:] = buf
+        ref._bools[:] = bb
+        ref.kappa = active
+        ref.froude = omega
+        ref.froude_stab = stab
+        ref.gait = self._from_label if active else self._gait
+        ref.target_gait = self._target
+        ref.blend = w2
+        ref.period_s = T
+        ref.duty = d
+        ref.t_s = t
+
+        # ---- advance
+        phi1 += dt / T
+        if phi1 >= 1.0:
+            phi1 -= 1.0
+        self._phi1 = phi1
+        self._tick += 1
+        if done:
+            self.transitions.append(TransitionRecord(self._from_label, self._target, self._t_start, t))
+            self._gait = self._target
+            self._from_label = self._target
+            self._active = False
+            self._th = list(self._th1)
+        return ref
