@@ -3,6 +3,7 @@
 Subcommands:
     replay FILE.bvh   drive the simulated robot from a recorded clip, headless, print/write a report
     robots            list the robots in the registry
+    walk              walk the simulated robot headless (gait scheduler, estimator, metrics)
     serve             start the operator console: MuJoCo in real time, browser UI, prints the URL
 """
 
@@ -89,6 +90,60 @@ def cmd_replay(args: argparse.Namespace) -> int:
         args.report.parent.mkdir(parents=True, exist_ok=True)
         args.report.write_text(json.dumps(report, indent=2, default=float))
     _print_summary(report)
+    return 0
+
+
+def _walk_parser(sub: argparse._SubParsersAction) -> None:
+    from app.walk import GAIT_CHOICES
+
+    p = sub.add_parser("walk", help="walk the robot headless in MuJoCo (BGS + IK-WBC + estimator)")
+    p.add_argument("--robot", default=registry.DEFAULT, help=f"one of {registry.names()}")
+    p.add_argument("--gait", default="trot", help=f"one of {', '.join(GAIT_CHOICES)}")
+    p.add_argument(
+        "--profile",
+        default="ramp:0.5:0.25",
+        help="ramp:VMAX:ACC (forward, m/s, m/s^2) or a CSV file with t,vx,vy,wz[,gait]",
+    )
+    p.add_argument("--duration", type=float, default=10.0, help="simulated seconds")
+    p.add_argument("--seed", type=int, default=0, help="friction, sensor noise and start-pose seed")
+    p.add_argument(
+        "--method", default="bio", help="gait transition: hard | linear | bio (Ch. 4) | arbitrary (Ch. 5)"
+    )
+    p.add_argument(
+        "--state",
+        dest="state_source",
+        default="estimator",
+        choices=("estimator", "truth"),
+        help="what the controller sees: the state estimator (default) or the simulator's state",
+    )
+    p.add_argument("--report", type=Path, help="write the report JSON here")
+
+
+def cmd_walk(args: argparse.Namespace) -> int:
+    from app.velocity_profile import ProfileError, parse
+    from app.walk import WalkConfig, WalkError, check, run_walk
+
+    if args.duration <= 0:
+        print(f"lta-console walk: --duration must be > 0, got {args.duration}", file=sys.stderr)
+        return 2
+    cfg = WalkConfig(
+        robot=args.robot,
+        gait=args.gait,
+        duration_s=args.duration,
+        seed=args.seed,
+        method=args.method,
+        state_source=args.state_source,
+    )
+    try:
+        check(cfg)
+        report = run_walk(cfg, parse(args.profile, args.duration))
+    except (ProfileError, WalkError, KeyError) as exc:
+        print(f"lta-console walk: {exc}", file=sys.stderr)
+        return 2
+    if args.report:
+        args.report.parent.mkdir(parents=True, exist_ok=True)
+        args.report.write_text(json.dumps(report, indent=2, default=float))
+    print(json.dumps(report, indent=2, default=float))
     return 0
 
 
@@ -206,6 +261,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     sub = parser.add_subparsers(dest="command", required=True)
     _replay_parser(sub)
+    _walk_parser(sub)
     sub.add_parser("robots", help="list the robots in the registry")
     s = sub.add_parser("serve", help="start the operator console (MuJoCo in real time + browser UI)")
     s.add_argument("--robot", default=None, help=f"one of {registry.names()} (default {registry.DEFAULT})")
@@ -220,7 +276,7 @@ def main(argv: list[str] | None = None) -> int:
         "--token", default=None, help="browsers must enter it to command (generated for remote hosts)"
     )
     args = parser.parse_args(argv)
-    handler = {"replay": cmd_replay, "robots": cmd_robots, "serve": cmd_serve}[args.command]
+    handler = {"replay": cmd_replay, "robots": cmd_robots, "serve": cmd_serve, "walk": cmd_walk}[args.command]
     return handler(args)
 
 

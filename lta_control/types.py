@@ -38,3 +38,15 @@ class MeasuredState:
     q: np.ndarray
     dq: np.ndarray
     foot_contact: np.ndarray
+
+
+@dataclass(frozen=True)
+class ImuSample:
+    """One inertial measurement, in the IMU's axes (= the base frame in our MJCF).
+
+    gyro: (3,) angular velocity, rad/s. acc: (3,) specific force (acceleration
+    minus gravity, so +9.81 along the body's up axis at rest), m/s².
+    """
+
+    gyro: np.ndarray
+    acc: np.ndarray

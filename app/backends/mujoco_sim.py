@@ -15,7 +15,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from lta_control.types import JointCommand, MeasuredState
+from lta_control.types import ImuSample, JointCommand, MeasuredState
 from robots.description import FOOT_ORDER, RobotDescription
 
 
@@ -119,3 +119,23 @@ class MujocoSim:
 
     def joint_velocities(self) -> np.ndarray:
         return self.data.qvel[self._jv].copy()
+
+    def imu(self) -> ImuSample:
+        """MJCF sensors ``imu_gyro`` and ``imu_acc`` of site ``imu`` (base-frame axes).
+
+        gyro: body angular velocity, rad/s. acc: specific force at the *site*, m/s²;
+        the site sits at the URDF IMU link, which may be offset from the base origin
+        (b1_z1: 0, go2_z1: 5 cm, anymal_kinova: 20 cm), so it includes the lever-arm
+        terms α×r + ω×(ω×r); the estimator accounts for them (it filters the IMU point).
+        As for the touch sensors, MuJoCo evaluates sensors at the start of the last
+        physics step: the sample is one physics step (1 ms) older than ``state()``.
+        """
+        adr = self.__dict__.get("_imu_adr")
+        if adr is None:  # looked up once, on first use
+            m = self.model
+            adr = self._imu_adr = (
+                int(m.sensor_adr[m.sensor("imu_gyro").id]),
+                int(m.sensor_adr[m.sensor("imu_acc").id]),
+            )
+        d, g, a = self.data.sensordata, adr[0], adr[1]
+        return ImuSample(gyro=d[g : g + 3].copy(), acc=d[a : a + 3].copy())

@@ -81,6 +81,8 @@ class SchedulerConfig:
     method: transition method. c_max: C_max of eq 4.6, cycles. froude_crit: Ω_crit of eq 4.6.
     froude_hysteresis: relative band around each Froude boundary for "auto" (0.1 = ±10 %).
     froude_uses_command: Ω uses max(|v_est|, |v_cmd|) (True) or |v_est| only (False).
+    froude_filter_s: time constant of the first-order low-pass on |v_est|² used for Ω, s
+        (0 = none).
     swing_apex_ratio: swing apex above ground_z as a fraction of nominal_base_height.
     foothold_limits: (x, y, z) clip of footholds around the nominal foot, base-yaw frame, m.
     foothold_feedback: Raibert velocity-feedback gain as a multiple of the capture-point
@@ -99,6 +101,7 @@ class SchedulerConfig:
     froude_crit: float = 1.0
     froude_hysteresis: float = 0.1
     froude_uses_command: bool = True
+    froude_filter_s: float = 0.0
     swing_apex_ratio: float = 0.25
     foothold_feedback: float = 1.0
     foothold_limits: tuple[float, float, float] = (0.3, 0.2, 0.1)
@@ -318,6 +321,8 @@ class GaitScheduler:
         self.transitions: list[TransitionRecord] = []
         self._dt = cfg.dt
         self._inv_gh = 1.0 / (cfg.g * cfg.max_leg_length)
+        self._v2_lp = 0.0
+        self._lp_a = 1.0 if cfg.froude_filter_s <= 0.0 else min(1.0, cfg.dt / cfg.froude_filter_s)
         self._stab_k = cfg.g / cfg.hip_height  # Ω_stab = g/(h f²) = (g/h) T²
         self._k_fb = cfg.foothold_feedback * math.sqrt(cfg.nominal_base_height / cfg.g)
         self._apex = cfg.swing_apex_m
@@ -450,7 +455,11 @@ class GaitScheduler:
         cvx = cmd.vx
         cvy = cmd.vy
         cwz = cmd.wz
-        v2 = vx * vx + vy * vy
+        # Ω from the low-passed estimated speed: gait selection must not react to the
+        # estimator's transients (the body settling on its feet read as 0.1 m/s and
+        # triggered stand → amble → stand within 0.1 s on b1_z1).
+        self._v2_lp += self._lp_a * (vx * vx + vy * vy - self._v2_lp)
+        v2 = self._v2_lp
         if cfg.froude_uses_command:
             c2 = cvx * cvx + cvy * cvy
             if c2 > v2:

@@ -103,6 +103,7 @@ class TeleopController:
         self.kin_update_us = 0.0  # pinocchio kinematics + Jacobians, last tick
         self.tick_us = 0.0
         self.measured: MeasuredState | None = None
+        self.walk_crawl: StaticCrawl | None = None  # crawl_step's planner (no operator)
         self._foot_orientation = True
         self._poly_tick = 0
         self.measured_feet: dict[str, np.ndarray] | None = None
@@ -293,6 +294,40 @@ class TeleopController:
         self._switch(sel, hand)
         if sel.gripper_closed is not None and self.strategy.name.startswith("TS1"):
             self.gripper_closed = sel.gripper_closed
+        return self._solve_and_command(t0)
+
+    def crawl_step(
+        self, t: float, measured: MeasuredState | None, v_body: np.ndarray, yaw_rate: float
+    ) -> JointCommand:
+        """One tick of the static crawl (TS4's gait) at a commanded body velocity, no operator.
+
+        ``lta-console walk --gait crawl`` drives this: U_cmd = (v_x, v_y, ω_z) in the
+        base-yaw frame (m/s, rad/s; capped by ``CrawlConfig``) instead of the hand offset.
+        """
+        t0 = time.perf_counter()
+        self.t = t
+        self.measured = measured
+        if measured is not None and self.config.base_feedback > 0.0:
+            self._base_feedback(measured)
+        self.kin.update(self.q)
+        self._measure(measured)
+        crawl = self.walk_crawl
+        if crawl is None:
+            crawl = self.walk_crawl = StaticCrawl(
+                feet=self.foot_positions(),
+                nominal=self.nominal_offsets(),
+                base_xy=self.kin.placement(self.frames.base).translation[:2],
+                base_yaw=self.base_yaw(),
+                config=self.config.crawl,
+            )
+            self.begin_crawl(crawl)
+            self.strategy = make_strategy(self, "TS4")
+            self.transitions.append(("TS4", t))
+        self.crawl_tick(crawl, np.asarray(v_body, dtype=float), float(yaw_rate))
+        self.velocity_command = np.array([v_body[0], v_body[1], yaw_rate])
+        return self._solve_and_command(t0)
+
+    def _solve_and_command(self, t0: float) -> JointCommand:
         dq = np.zeros(self.kin.nv)
         self.com_residual = None
         if self.strategy.solves:

@@ -1,0 +1,108 @@
+"""Walking b1_z1 in MuJoCo: BGS + IK-WBC walker + state estimator, closed loop (thesis Ch. 4-5).
+
+The controller sees only the estimator's state (IMU and encoders with seeded noise);
+the simulator's ground truth scores the run. Physical claims, checked in simulation:
+trot at 0.5 m/s and turns at 0.5 rad/s without falling, the static crawl walks, the
+Froude-governed gait ladder runs up and down, the estimator's drift stays bounded.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from app.cli import main
+from app.velocity_profile import load_csv, parse
+from app.walk import WalkConfig, run_walk
+
+
+def walk(gait: str, profile: str, duration: float, **kw) -> dict:
+    return run_walk(WalkConfig(gait=gait, duration_s=duration, **kw), parse(profile, duration))
+
+
+def test_trot_reaches_half_a_metre_per_second():
+    # 1 s stand, 1 s ramp to 0.5 m/s, 3.5 s hold, 1 s ramp down, 1.5 s rest.
+    r = walk("trot", "ramp:0.5:0.5", 8.0, seed=1)
+    assert not r["fell"], r
+    assert r["qp_failures"] == 0
+    # Distance the command asks for: 0.5 m/s x (1 + 3.5) s = 2.25 m.
+    assert r["distance_m"] == pytest.approx(2.25, rel=0.15)
+    assert r["velocity_tracking_error"]["median"] < 0.1
+    assert r["max_roll_rad"] < 0.25 and r["max_pitch_rad"] < 0.25
+    assert set(r["gait_time_s"]) <= {"stand", "trot", "transition"}
+    assert r["gait_time_s"]["trot"] > 6.0
+    # Contact tracking: a kinematic trot lands roughly on time.
+    assert r["c_err_avg_mean"] < 0.25
+    assert 0.0 < r["tau_pct_mean"] < 1.0
+
+
+def test_trot_turns_at_half_a_radian_per_second(tmp_path):
+    f = tmp_path / "turn.csv"
+    f.write_text("t,vx,vy,wz\n0,0,0,0\n1,0,0,0\n2,0,0,0.5\n6,0,0,0.5\n7,0,0,0\n")
+    r = run_walk(WalkConfig(gait="trot", duration_s=8.0, seed=2), load_csv(f))
+    assert not r["fell"], r
+    assert r["yaw_rate_tracking_error"]["median"] < 0.15
+    assert r["max_roll_rad"] < 0.25
+
+
+def test_estimator_drift_over_20_s_of_trotting():
+    r = walk("trot", "ramp:0.4:0.4", 20.0, seed=3)
+    assert not r["fell"]
+    se = r["se_drift"]
+    # Leg odometry + IMU: position error grows slowly (no absolute reference).
+    assert se["position_m"] < 0.5, se
+    assert se["velocity_mps"] < 0.15, se
+
+
+def test_static_crawl_walks_forward():
+    r = walk("crawl", "ramp:0.05:0.1", 14.0, seed=4)
+    assert not r["fell"], r
+    # One foot at a time, each after a CoM shift into the next support triangle (1-2.5 s
+    # at 0.08 m/s) and a 0.7 s swing of at most 0.15 m: about one cycle (0.15 m) in 12 s.
+    assert r["distance_m"] > 0.1
+    assert r["max_roll_rad"] < 0.15
+
+
+def test_froude_ladder_up_and_down_with_bio_transitions():
+    r = walk("auto", "ramp:1.2:0.4", 11.0, seed=5, method="bio")
+    assert not r["fell"], r
+    up = [(t["from"], t["to"]) for t in r["transitions"]]
+    assert up[:3] == [("stand", "amble_ch4"), ("amble_ch4", "walking_trot"), ("walking_trot", "trot")]
+    assert ("trot", "walking_trot") in up and up[-1][1] in ("stand", "amble_ch4")
+    assert all(t["t_end"] is not None and t["t_end"] >= t["t_start"] for t in r["transitions"])
+
+
+def test_cli_rejects_bad_gait_and_profile_with_named_errors(tmp_path, capsys):
+    assert main(["walk", "--gait", "gallop", "--duration", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "gallop" in err and "trot" in err and "crawl" in err
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,vx,vy,wz\n0,0,0,0\n1,fast,0,0\n")
+    assert main(["walk", "--profile", str(bad), "--duration", "1"]) == 2
+    assert f"{bad}:3" in capsys.readouterr().err
+    assert main(["walk", "--method", "smooth", "--duration", "1"]) == 2
+    assert "bio" in capsys.readouterr().err
+
+
+def test_cli_writes_the_report(tmp_path):
+    out = tmp_path / "r.json"
+    args = ["walk", "--gait", "stand", "--profile", "ramp:0:1", "--duration", "3", "--report", str(out)]
+    assert main(args) == 0
+    r = json.loads(out.read_text())
+    for key in (
+        "fell",
+        "gait_time_s",
+        "transitions",
+        "velocity_tracking_error",
+        "max_roll_rad",
+        "max_pitch_rad",
+        "c_err_avg_mean",
+        "cot_mean",
+        "tau_pct_mean",
+        "w_ext_mean",
+        "stride_cv",
+        "se_drift",
+    ):
+        assert key in r
+    assert r["fell"] is False and r["gait_time_s"] == {"stand": pytest.approx(3.0)}
