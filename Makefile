@@ -33,6 +33,8 @@ lint: install
 bench: install browser
 	$(PY) bench/wbc_tick.py --json out/bench_wbc_tick.json
 	$(PY) bench/serve_loop.py --json out/bench_serve_loop.json
+	$(PY) bench/gait_tick.py --json out/bench_gait_tick.json
+	$(PY) bench/gait_transitions.py --json out/bench_gait_transitions.json
 
 # The README's console screenshot, taken by the console test in headless Chromium.
 screenshot: install browser

@@ -262,6 +262,7 @@ class WalkRecorder:
             "max_pitch_rad": self.max_pitch,
             "c_err_avg_mean": summary["c_err_avg_mean"],
             "cot_mean": summary["cot_mean"],
+            "cot_ch4_mean": summary["cot_ch4_mean"],
             "tau_pct_mean": summary["tau_pct_mean"],
             "w_ext_mean": summary["w_ext_mean"],
             "stride_cv": summary["stride_cv"],

@@ -169,7 +169,8 @@ class KinematicWalker:
         pin.framesForwardKinematics(self.kin.model, self._meas_data, q)
         return np.array([self._meas_data.oMf[self.frames.feet[k]].translation for k in FOOT_ORDER])
 
-    def _ik_feet(self) -> np.ndarray:
+    def ik_feet(self) -> np.ndarray:
+        """(4, 3) foot positions of the IK model (its world), m."""
         return np.array([self.kin.placement(self.frames.feet[k]).translation for k in FOOT_ORDER])
 
     def step(self, t: float, state: WalkerState, q_joints: np.ndarray, cmd: VelocityCommand) -> JointCommand:
