@@ -206,6 +206,8 @@ class WalkRecorder:
         self._phase0 = 0.0
         self.start: np.ndarray | None = None
         self.last: np.ndarray | None = None
+        self.heading_change = 0.0  # unwrapped yaw travelled, rad
+        self._yaw: float | None = None
 
     def record(self, t, m, est_pos, est_vel, s, c_ref, gait_name: str, phase0: float, tau) -> bool:
         """Book one tick; returns True when the robot has fallen (the run should stop)."""
@@ -218,6 +220,9 @@ class WalkRecorder:
         pitch = float(-np.arcsin(np.clip(R[2, 0], -1.0, 1.0)))
         self.max_roll, self.max_pitch = max(self.max_roll, abs(roll)), max(self.max_pitch, abs(pitch))
         yaw = float(np.arctan2(R[1, 0], R[0, 0]))
+        if self._yaw is not None:
+            self.heading_change += float(np.angle(np.exp(1j * (yaw - self._yaw))))
+        self._yaw = yaw
         c, sn = np.cos(yaw), np.sin(yaw)
         v = m.base_lin_vel
         vbx, vby = c * v[0] + sn * v[1], -sn * v[0] + c * v[1]
@@ -254,6 +259,7 @@ class WalkRecorder:
             "distance_m": float(np.linalg.norm((self.last - self.start)[:2]))
             if self.last is not None
             else 0.0,
+            "heading_change_rad": self.heading_change,
             "gait_time_s": {k: round(v, 4) for k, v in self.gait_time.items()},
             "transitions": transitions,
             "velocity_tracking_error": _stats(self.vel_err),

@@ -43,6 +43,9 @@ def test_trot_turns_at_half_a_radian_per_second(tmp_path):
     r = run_walk(WalkConfig(gait="trot", duration_s=8.0, seed=2), load_csv(f))
     assert not r["fell"], r
     assert r["yaw_rate_tracking_error"]["median"] < 0.15
+    # Commanded: 0.5 rad/s x (0.5 + 4 + 0.5) s = 2.5 rad.
+    assert r["heading_change_rad"] == pytest.approx(2.5, rel=0.2)
+    assert r["distance_m"] < 0.3  # turning on the spot
     assert r["max_roll_rad"] < 0.25
 
 
@@ -62,6 +65,22 @@ def test_static_crawl_walks_forward():
     # at 0.08 m/s) and a 0.7 s swing of at most 0.15 m: about one cycle (0.15 m) in 12 s.
     assert r["distance_m"] > 0.1
     assert r["max_roll_rad"] < 0.15
+
+
+def test_static_crawl_turns(tmp_path):
+    f = tmp_path / "crawl_turn.csv"
+    f.write_text("t,vx,vy,wz\n0,0,0,0\n1,0.03,0,0.1\n")
+    r = run_walk(WalkConfig(gait="crawl", duration_s=12.0, seed=6), load_csv(f))
+    assert not r["fell"], r
+    assert r["heading_change_rad"] > 0.2
+    assert r["max_roll_rad"] < 0.15
+
+
+def test_trot_on_go2_z1():
+    r = walk("trot", "ramp:0.5:0.5", 7.0, seed=7, robot="go2_z1")
+    assert not r["fell"], r
+    assert r["distance_m"] == pytest.approx(0.5 * 3.5, rel=0.2)
+    assert r["velocity_tracking_error"]["median"] < 0.1
 
 
 def test_froude_ladder_up_and_down_with_bio_transitions():
