@@ -125,3 +125,50 @@ def test_cli_writes_the_report(tmp_path):
     ):
         assert key in r
     assert r["fell"] is False and r["gait_time_s"] == {"stand": pytest.approx(3.0)}
+
+
+def test_ts4_trots_after_the_right_hand_and_stops_on_four_feet():
+    """TS4 with ts4_gait="trot": the hand's 0.3 m forward offset is U_cmd = 0.3 m/s."""
+    import numpy as np
+
+    from app.backends.mujoco_sim import MujocoSim
+    from lta_control.teleop.config import TeleopConfig
+    from lta_control.teleop.controller import TeleopController
+    from lta_control.teleop.operator_frame import HandPose, OperatorFrame
+    from robots import registry
+
+    def flex(code: str) -> np.ndarray:
+        return np.array([1.3 if c == "1" else 0.0 for c in code])
+
+    desc = registry.get("b1_z1")
+    ctl = TeleopController(desc, TeleopConfig(ts4_gait="trot"))
+    q0 = ctl.frames.home_q()
+    sim = MujocoSim(desc, np.concatenate([q0[:7], ctl.frames.joints_of(q0)]))
+    hand0 = np.array([0.35, -0.25, 0.25])
+    left = HandPose(np.array([0.35, 0.25, 0.25]), np.eye(3))
+    x0 = sim.state().base_pos[0]
+    x_stop = None
+    for i in range(round(9.0 / 0.002)):
+        t = i * 0.002
+        ts4 = 0.5 <= t < 5.5
+        dp = np.array([0.3, 0.0, 0.0]) if 1.0 <= t < 5.0 else np.zeros(3)
+        hand = HandPose(hand0 + dp, np.eye(3))
+        codes = ("10110", "11111") if ts4 else ("00000", "00000")
+        frame = OperatorFrame(t, hand, left, None, flex(codes[0]), flex(codes[1]))
+        m = sim.state()
+        sim.apply(ctl.step(t, frame, m), 0.002)
+        if abs(t - 7.0) < 1e-9:
+            x_stop = sim.state().base_pos[0]
+        assert m.base_pos[2] > 0.35, f"fell at t={t:.2f}"
+    names = [n for n, _ in ctl.transitions]
+    assert "TS4" in names and names[-1] == "TS0"
+    m = sim.state()
+    # 0.3 m/s for 4 s (less the ramp of the gait start): well over a metre.
+    assert m.base_pos[0] - x0 > 0.8
+    assert m.foot_contact.all()
+    t_ts0 = ctl.transitions[-1][1]
+    assert t_ts0 < 7.0, ctl.transitions  # the trot came back to stand within 1.5 s
+    # Standing in TS0 the body sways fore-aft on its lightly damped PD legs (B1 Kd 8:
+    # ±3 cm, 1.3 s period, decaying) but does not creep away.
+    assert x_stop is not None and abs(m.base_pos[0] - x_stop) < 0.05, (ctl.transitions, x_stop)
+    assert np.linalg.norm(m.base_lin_vel[:2]) < 0.1

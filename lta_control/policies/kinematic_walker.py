@@ -159,7 +159,14 @@ class KinematicWalker:
         M = self.kin.placement(self.frames.base)
         self.base_ref = M.translation.copy()
         self.yaw_ref = float(np.arctan2(M.rotation[1, 0], M.rotation[0, 0]))
-        self.hold = np.array([self.kin.placement(self.frames.feet[k]).translation for k in FOOT_ORDER])
+        self.hold = self.ik_feet()
+        self._swinging[:] = False
+        self.joint_task.dq_prev = np.zeros(self.kin.nv)
+        self.reference = None
+        self.scheduler = GaitScheduler(self.scheduler.config, self.hold, Gait.stand)
+        for i, task in enumerate(self.foot_tasks):
+            task.set_weights(self._w_stance)
+            task.set_target(self.hold[i], self._eye, self._zero6)
 
     def measured_feet(self, state: WalkerState, q_joints: np.ndarray) -> np.ndarray:
         """(4, 3) world foot positions by leg kinematics on the given base pose, m."""

@@ -64,7 +64,10 @@ class TeleopConfig:
     w_foot_orientation: float = 0.3
     halt_feet_at_measured: bool = True
     base_feedback: float = 1.0
-    # TS4: hand offset -> body velocity
+    # TS4: hand offset -> body velocity (U_cmd). ts4_gait: "crawl" (the thesis' static
+    # crawl, default), a periodic gait of the BGS ("trot", "walking_trot", ...) or "auto"
+    # (Froude-governed): the latter two walk with the KinematicWalker.
+    ts4_gait: str = "crawl"
     ts4_velocity_gain: float = 1.0  # (m/s) per m of hand offset
     ts4_yaw_gain: float = 1.0  # (rad/s) per rad of hand yaw
     ts4_deadband: float = 0.01  # m

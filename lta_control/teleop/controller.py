@@ -22,7 +22,9 @@ import time
 import numpy as np
 import pinocchio as pin
 
+from lta_control.gait.gait_table import Gait
 from lta_control.gait.static_crawl import StaticCrawl
+from lta_control.policies.kinematic_walker import KinematicWalker
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.hand_code import Selection, StrategySelector
 from lta_control.teleop.mapping import yaw_rotation
@@ -67,6 +69,11 @@ class TeleopController:
         self.feedforward = GravityFeedForward(self.kin)
         self.selector = StrategySelector(self.config.debounce_s, self.config.stream_timeout_s)
         self.all_feet: tuple[str, ...] = FOOT_ORDER
+        self.walker: KinematicWalker | None = None  # TS4 with a periodic gait, built on first use
+        if self.config.ts4_gait not in ("crawl", "auto", *(g.value for g in Gait)):
+            raise ValueError(
+                f"ts4_gait {self.config.ts4_gait!r}: choose crawl, auto or one of {[g.value for g in Gait]}"
+            )
         self.reset(f.home_q())
 
     # -- lifecycle -----------------------------------------------------------------
@@ -328,6 +335,13 @@ class TeleopController:
         return self._solve_and_command(t0)
 
     def _solve_and_command(self, t0: float) -> JointCommand:
+        own = self.strategy.joint_command()
+        if own is not None:  # TS4 with a periodic gait: the walker solved its own IK
+            self.qp_solve_us = self.walker.tick_us if self.walker is not None else 0.0
+            self.dq = np.zeros(self.kin.nv)
+            self.joint_task.dq_prev = self.dq
+            self.tick_us = (time.perf_counter() - t0) * 1e6
+            return own
         dq = np.zeros(self.kin.nv)
         self.com_residual = None
         if self.strategy.solves:

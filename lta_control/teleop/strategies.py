@@ -13,9 +13,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from lta_control.gait.gait_table import Gait
+from lta_control.gait.scheduler import VelocityCommand
 from lta_control.gait.static_crawl import StaticCrawl
+from lta_control.policies.kinematic_walker import KinematicWalker, WalkerConfig, WalkerState
 from lta_control.teleop.mapping import RelativePoseMap, yaw_rotation
 from lta_control.teleop.operator_frame import HandPose
+from lta_control.types import JointCommand
 from lta_control.wbc.constraints import HaltConstraint, shift_target, signed_margin
 from lta_control.wbc.tasks import ComTask, FrameTask, PostureTask
 
@@ -69,6 +73,10 @@ class Strategy:
         """Called instead of update() once a switch is requested, until busy is False."""
         self.finishing = True
         self.update(None)
+
+    def joint_command(self) -> JointCommand | None:
+        """A command computed by the strategy itself (None: the controller's QP solve)."""
+        return None
 
 
 class Hold(Strategy):
@@ -397,6 +405,66 @@ class Crawl(Strategy):
         c.velocity_command = np.array([v[0], v[1], wz])
 
 
+class GaitWalk(Strategy):
+    """TS4 with a periodic gait (``TeleopConfig.ts4_gait`` = a Gait name or "auto").
+
+    The right hand's offset from its anchor (base-yaw frame) is the velocity command
+    U_cmd = (v_x, v_y, ω_z, Γ) with the TS4 gains; the :class:`KinematicWalker` (BGS +
+    its own IK-WBC, arm welded to the base) drives the robot and the controller's IK
+    state follows the walker's. Leaving waits until the gait is back to *stand* (all
+    feet down), so the next strategy starts from four stance feet.
+    """
+
+    solves = False
+
+    def enter(self, hand: HandPose | None) -> None:
+        c = self.ctl
+        if c.walker is None:
+            c.walker = KinematicWalker(c.desc, WalkerConfig(dt=c.config.dt))
+        c.walker.reset(c.q)
+        self.gait: Gait | str = "auto" if c.config.ts4_gait == "auto" else Gait(c.config.ts4_gait)
+        self.map = RelativePoseMap(1.0, 1.0)
+        assert hand is not None
+        M = c.kin.placement(c.frames.base)
+        self.map.anchor(hand, M.translation, M.rotation, M.rotation)
+        self.hand = hand
+        self.command: JointCommand | None = None
+
+    @property
+    def busy(self) -> bool:
+        s = self.ctl.walker.scheduler
+        return not (s.gait is Gait.stand and not s.in_transition)
+
+    def update(self, hand: HandPose | None) -> None:
+        c = self.ctl
+        cfg = c.config
+        w = c.walker
+        if hand is not None:
+            self.hand = hand
+        if self.finishing:
+            v, wz, gait = np.zeros(2), 0.0, Gait.stand
+        else:
+            dp, dw = self.map.displacement(self.hand)
+            R = yaw_rotation(c.kin.placement(c.frames.base).rotation)
+            off = (R.T @ dp)[:2]
+            n = float(np.linalg.norm(off))
+            off = off * max(0.0, n - cfg.ts4_deadband) / n if n > 1e-9 else off
+            v, wz, gait = cfg.ts4_velocity_gain * off, cfg.ts4_yaw_gain * float(dw[2]), self.gait
+        m = c.measured
+        if m is not None:
+            state = WalkerState(m.base_pos, m.base_quat, m.base_lin_vel, m.base_ang_vel)
+            q_joints = m.q
+        else:
+            state = WalkerState(w.q[:3].copy(), w.q[3:7].copy(), np.zeros(3), np.zeros(3))
+            q_joints = c.frames.joints_of(w.q)
+        self.command = w.step(c.t, state, q_joints, VelocityCommand(float(v[0]), float(v[1]), wz, gait))
+        c.q = w.q.copy()
+        c.velocity_command = np.array([v[0], v[1], wz])
+
+    def joint_command(self) -> JointCommand | None:
+        return self.command
+
+
 class Home(Strategy):
     """TS5: every joint back to its home position (feet stay, CoM kept in the polygon)."""
 
@@ -425,6 +493,8 @@ STRATEGY_CLASSES: dict[str, type[Strategy]] = {
 
 def make_strategy(ctl: TeleopController, name: str) -> Strategy:
     cls = STRATEGY_CLASSES.get(name)
+    if name == "TS4" and ctl.config.ts4_gait != "crawl":
+        cls = GaitWalk
     if cls is None:
         raise ValueError(f"unknown strategy {name!r}; known: {sorted(STRATEGY_CLASSES)}")
     return cls(ctl, name)
