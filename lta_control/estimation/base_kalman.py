@@ -26,19 +26,29 @@ foot-height rows (x/y carry them with a 1e12 m² variance, i.e. no information,
 so one H serves all axes). Covariances are therefore a (2, 6, 6) batch with 9
 measurement rows each; the four per-foot velocity rows are replaced by their
 inverse-variance-weighted mean (exactly equivalent for independent noises).
-In numpy the cost is the number of calls, not flops, so a tick is ~12 array
-calls and two 9×9 LAPACK Cholesky solves (``dposv``); an 18-state filter needs a
-28×28 solve and as many calls, three separate per-axis filters three solves:
 
-* P⁻, P⁻Hᵀ and S = HP⁻Hᵀ + R of both blocks in one BLAS product
-  ``[vec P_k, e_k] @ [(F⊗F)ᵀ | (F⊗HF)ᵀ | (HF⊗HF)ᵀ ; Q and R rows]``;
-* x⁻ and the innovation in one product on a stacked buffer :attr:`BaseKalmanFilter.Z`
-  that holds the inputs *and* the state;
-* one Cholesky solve per block gives Kᵀ and S⁻¹·innovation together, and one
-  product per block gives K H P⁻ and the state correction together.
+**Update in information form.** R is diagonal and depends only on the contact
+pattern, so with A = Hᵀ R⁻¹ H (6×6, per pattern and block) the textbook update
+``K = P⁻Hᵀ(HP⁻Hᵀ + R)⁻¹, P = (I − KH)P⁻, x = x⁻ + K(y − Hx⁻)`` is, exactly::
 
-Pattern-dependent rows (Q, R, velocity weights) are precomputed for the 16
-contact patterns and swapped in only when the contact changes.
+    P = (I + P⁻A)⁻¹ P⁻          x = x⁻ − P g,   g = Hᵀ R⁻¹ (H x⁻ − y)
+
+a 6×6 solve per block instead of a 9×9 one. In numpy the cost is the number of
+calls, not flops, so a tick is 6 calls:
+
+* x⁻ and g of every axis in one product on a stacked buffer :attr:`BaseKalmanFilter.Z`
+  that holds the inputs *and* the state (``g`` is linear in Z; a fourth, always-zero
+  column pads the three world axes to two blocks of two);
+* P⁻ and M_k = I + P⁻A_k of both blocks in one product
+  ``[1, vec P_k] @ [e_0 | (F⊗F)ᵀ | ((A_kᵀ⊗I)(F⊗F))ᵀ (k = 0, 1) ; Q rows]``
+  (column-major vec, as LAPACK reads it);
+* one in-place LU solve ``dgesv`` per block, M_k P = P⁻ (called through scipy's Cython
+  LAPACK table, ~1 µs; the f2py wrapper is the fallback), written straight into the
+  buffer the next tick's product reads (two buffers, alternating);
+* one stacked product P g for both blocks and one subtraction for the state.
+
+The per-pattern matrices (16 patterns) are precomputed; a contact change only
+switches which one is used.
 
 Units: m, m/s, s. Noise parameters are standard deviations; process noises are
 densities (σ² dt per step).
@@ -46,23 +56,51 @@ densities (σ² dt per step).
 
 from __future__ import annotations
 
+import ctypes
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.lib.stride_tricks import as_strided
 from scipy.linalg import lapack
 
 _N = 6  # per-axis state: p, v, f1..f4
 _M = 9  # per-axis measurement rows: v, f_i − p (4), f_i (4, z only)
-# rows of the stacked buffer Z (n, 3), world axes
+# rows of the stacked buffer Z (21, 4): columns world axes x, y, z and an always-zero 4th
 _Z_ACC = 12  # R·acc (specific force), m/s²
 _Z_X = 13  # state rows 13..18: p, v, f1..f4
 _Z_H = 19  # (0, 0, ground_z + foot_height)
 _Z_G = 20  # (0, 0, −g)
 _NZ = 21
-# offsets in the per-block covariance product
-_O_PHT = 36  # P⁻Hᵀ, 6×9
-_O_E = _O_PHT + _N * _M  # (H x⁻ − y)ᵀ slot, 2×9 (filled after the product)
-_O_S = _O_E + 2 * _M  # S, 9×9
+# one row per block (k = 0: x and y, 1: z) of the covariance buffers:
+#   [1 | vec P_k (36, column-major) | M_0 (36) | M_1 (36)]; block k solves with M_k
+_W_P = 1
+_W_M = _W_P + _N * _N
+_NW = _W_M + 2 * _N * _N
+
+
+def _cython_lapack(name: str):
+    """``name`` from scipy's Cython LAPACK table as a ctypes function of 8 pointers, or None."""
+    try:
+        from scipy.linalg import cython_lapack
+
+        cap = cython_lapack.__pyx_capi__[name]
+        get_name = ctypes.pythonapi.PyCapsule_GetName
+        get_name.restype, get_name.argtypes = ctypes.c_char_p, [ctypes.py_object]
+        get_ptr = ctypes.pythonapi.PyCapsule_GetPointer
+        get_ptr.restype, get_ptr.argtypes = ctypes.c_void_p, [ctypes.py_object, ctypes.c_char_p]
+        sig = get_name(cap)
+        # dgesv(int *n, int *nrhs, double *a, int *lda, int *ipiv, double *b, int *ldb, int *info)
+        if not sig or sig.count(b"int *") != 6 or sig.count(b"*") != 8:
+            return None
+        ptr = get_ptr(cap, sig)
+    except Exception:  # pragma: no cover - depends on the scipy build
+        return None
+    if not ptr:  # pragma: no cover
+        return None
+    return ctypes.CFUNCTYPE(None, *([ctypes.c_void_p] * 8))(ptr)
+
+
+_DGESV = _cython_lapack("dgesv")
 
 
 @dataclass(frozen=True)
@@ -115,7 +153,7 @@ class KalmanConfig:
 
 
 class KalmanSolveError(RuntimeError):
-    """The innovation covariance was not positive definite (corrupted covariance)."""
+    """The covariance update was singular (corrupted covariance)."""
 
 
 class BaseKalmanFilter:
@@ -127,7 +165,9 @@ class BaseKalmanFilter:
     Attributes (world frame; views into the state, valid after :meth:`reset`):
         position: (3,) IMU-point position, m. velocity: (3,) its velocity, m/s.
         feet: (4, 3) foot positions, FOOT_ORDER, m.
-        P: (2, 6, 6) covariances: [0] of x and of y, [1] of z (rows p, v, f1..f4).
+        P: (2, 6, 6) covariances: [0] of x and of y, [1] of z (rows p, v, f1..f4). A view
+            of the current buffer: the filter alternates between two, so read ``P`` again
+            after :meth:`step` (writes to it before a step are used by that step).
         inputs: (13, 3) per-tick inputs, world axes: row 3i ``y_i = f_i − p`` (m),
             3i+1 the IMU velocity implied by foot i (m/s), 3i+2 its rolling velocity
             ``u_i`` (m/s), row 12 ``R·acc`` (specific force, m/s²).
@@ -139,33 +179,57 @@ class BaseKalmanFilter:
         self.config = c = config
         self.dt = dt
         self.gravity = gravity
-        self.Z = np.zeros((_NZ, 3))
+        # 4th column: a zero "axis" (see the module docstring); inputs and X are (·, 3) views
+        self.Z = np.zeros((_NZ, 4))
         self.Z[_Z_H, 2] = c.ground_z + c.foot_height
         self.Z[_Z_G, 2] = -gravity
-        self.inputs = self.Z[:13]
-        self.X = self.Z[_Z_X : _Z_X + _N]
+        self.inputs = self.Z[:13, :3]
+        self.X = self.Z[_Z_X : _Z_X + _N, :3]
         self.position = self.X[0]
         self.velocity = self.X[1]
         self.feet = self.X[2:]
-        self._P_aug = np.zeros((2, 38))  # [vec P_k, block indicator (2)]
-        self._P_aug[0, 36] = self._P_aug[1, 37] = 1.0
-        self.P = self._P_aug[:, :36].reshape(2, _N, _N)  # view
         self._build_matrices()
-        # work arrays
-        self._XE = np.zeros((_N + _M, 3))  # [x⁻ ; H x⁻ − y]
-        # per block [vec P⁻ (36) | P⁻Hᵀ (6×9) | (H x⁻ − y)ᵀ slot (2×9) | S (9×9)]
-        self._OUT = np.zeros((2, _O_S + _M * _M))
-        o = self._OUT
-        self._Pm = o[:, :36].reshape(2, _N, _N)
-        self._PHt = o[:, _O_PHT:_O_E].reshape(2, _N, _M)
-        self._Bt = [o[k, _O_PHT:_O_S].reshape(_N + 2, _M) for k in range(2)]  # C (8, 9) = F (9, 8)
-        self._Ext = o[0, _O_E:_O_S].reshape(2, _M)
-        self._Ez = o[1, _O_E : _O_E + _M]
-        self._Sk = [o[k, _O_S:].reshape(_M, _M) for k in range(2)]
-        self._KPX = np.zeros((2, _N, _N + 2))
+        # [x⁻ (6) ; g of block 0 (6) ; g of block 1 (6)] for the axes x, y, z, 0
+        self._XG = xg = np.zeros((3 * _N, 4))
+        self._xm = xg[:_N, :3]
+        it = xg.itemsize
+        # g of each block's own axes: block 0 → (x, y) of rows 6..11, block 1 → (z, 0) of rows 12..17
+        self._g = as_strided(xg[_N:], (2, _N, 2), ((_N * 4 + 2) * it, 4 * it, it))
+        self._Dbuf = np.zeros((_N, 4))  # P g: rows s, columns x, y, z, 0
+        self._D = as_strided(self._Dbuf, (2, _N, 2), (2 * it, 4 * it, it))
+        self._Dx = self._Dbuf[:, :3]
+        # two covariance buffers (rows: blocks), used alternately as input and output
+        self._W = [np.zeros((2, _NW)) for _ in range(2)]
+        self._views = []
+        for W in self._W:
+            W[:, 0] = 1.0
+            P = W[:, _W_P:_W_M].reshape(2, _N, _N).transpose(0, 2, 1)  # column-major storage
+            self._views.append((W[:, :_W_M], W, P))
+        self._cur = 0
         self._PT = np.zeros((2, _N, _N))
-        self._pat = -1
+        self._solve = self._lapack_calls() if _DGESV is not None else None
         self.reset(np.zeros(3))
+
+    @property
+    def P(self) -> np.ndarray:  # noqa: N802 (the conventional name of a covariance)
+        return self._views[self._cur][2]
+
+    def _lapack_calls(self) -> list:
+        """Prebuilt ctypes arguments of the in-place ``dgesv`` calls, per output buffer and block."""
+        self._c_keep = keep = []  # the ctypes objects the pointers point to
+        ref = ctypes.addressof
+        calls = []
+        for W in self._W:
+            per = []
+            for k in range(2):
+                n, info, ipiv = ctypes.c_int(_N), ctypes.c_int(0), (ctypes.c_int * _N)()
+                keep += [n, info, ipiv]
+                a = W[k, _W_M + k * _N * _N :].ctypes.data  # M_k, column-major 6×6
+                b = W[k, _W_P:].ctypes.data  # P⁻ in, P out, column-major 6×6
+                ptrs = (ref(n), ref(n), a, ref(n), ref(ipiv), b, ref(n), ref(info))
+                per.append((tuple(ctypes.c_void_p(v) for v in ptrs), info))
+            calls.append(tuple(per))
+        return calls
 
     def _build_matrices(self) -> None:
         c, dt = self.config, self.dt
@@ -185,18 +249,11 @@ class BaseKalmanFilter:
         Fz[1, _Z_ACC] = Fz[1, _Z_G] = dt
         for i in range(4):
             Fz[2 + i, 3 * i + 2] = dt  # rolling
-        self._Fz = Fz
         big = 1e12
-        HF = H @ F
-        # rows of the per-tick product [vec P_k, e_k] @ big, blocks k = 0 (x, y), 1 (z)
-        n_out = _O_S + _M * _M
-        self._big = np.zeros((38, n_out))
-        self._big[:36, :36] = np.kron(F, F).T  # vec(F P Fᵀ) = (F⊗F) vec P (row-major vec)
-        self._big[:36, _O_PHT:_O_E] = np.kron(F, HF).T  # vec(F P Fᵀ Hᵀ)
-        self._big[:36, _O_S:] = np.kron(HF, HF).T  # vec(H F P Fᵀ Hᵀ)
-        # per pattern and block: Q and R, which enter only through the indicator rows 36, 37
-        self._big_rows = np.zeros((16, 2, n_out))
-        self._G = np.zeros((16, _M, _NZ))
+        eye = np.eye(_N)
+        FF = np.kron(F, F)  # vec(F P Fᵀ) = (F⊗F) vec P (column-major vec, as row-major)
+        self._bigs = bigs = np.zeros((16, _W_M, _NW))
+        self._FGs = FGs = np.zeros((16, 3 * _N, _NZ))
         for pat in range(16):
             st = [(pat >> i) & 1 == 1 for i in range(4)]
             Q = np.diag(
@@ -210,11 +267,6 @@ class BaseKalmanFilter:
             r[:, 1:5] = c.sigma_kin_pos**2
             if c.use_foot_height:
                 r[1, 5:9] = [c.sigma_height**2 if s else big for s in st]
-            for k in range(2):
-                row = self._big_rows[pat, k]
-                row[:36] = Q.reshape(36)
-                row[_O_PHT:_O_E] = (Q @ H.T).reshape(_N * _M)
-                row[_O_S:] = (H @ Q @ H.T + np.diag(r[k])).reshape(_M * _M)
             # G Z⁻ = H x⁻ − y (Z⁻: Z with the predicted state)
             G = np.zeros((_M, _NZ))
             G[0, _Z_X + 1] = 1.0
@@ -229,12 +281,22 @@ class BaseKalmanFilter:
             # the same from the *current* Z: replace the state columns by the prediction
             GX = G[:, _Z_X : _Z_X + _N].copy()
             G[:, _Z_X : _Z_X + _N] = 0.0
-            self._G[pat] = G + GX @ Fz
-        # [Fz; G'] @ Z = [x⁻ ; H x⁻ − y]; pattern-dependent rows refreshed on contact changes
-        self._FG = np.zeros((_N + _M, _NZ))
-        self._FG[:_N] = Fz
-        for a in (self._Fz, self._big_rows, self._G):
-            a.setflags(write=False)
+            G = G + GX @ Fz
+            b = bigs[pat]  # rows [1, vec P]; columns [1, vec P⁻, vec M_0, vec M_1]
+            b[0, 0] = 1.0
+            b[1:, _W_P:_W_M] = FF.T
+            b[0, _W_P:_W_M] = Q.reshape(-1, order="F")
+            FGs[pat, :_N] = Fz
+            for k in range(2):
+                HtRi = H.T / r[k]  # Hᵀ R⁻¹
+                A = HtRi @ H
+                AI = np.kron(A.T, eye)  # vec(X A) = (Aᵀ⊗I) vec X (column-major)
+                cols = slice(_W_M + k * _N * _N, _W_M + (k + 1) * _N * _N)
+                b[1:, cols] = (AI @ FF).T
+                b[0, cols] = eye.reshape(-1, order="F") + AI @ Q.reshape(-1, order="F")
+                FGs[pat, _N * (1 + k) : _N * (2 + k)] = HtRi @ G
+        bigs.setflags(write=False)
+        FGs.setflags(write=False)
 
     def reset(self, p_world: np.ndarray, v_world: np.ndarray | None = None, feet_world=None) -> None:
         """Start at IMU position ``p_world`` (m) and velocity ``v_world`` (m/s, default 0).
@@ -267,7 +329,7 @@ class BaseKalmanFilter:
         ``R·acc`` (3,), m/s²; ``f_i − p`` (4, 3), m; IMU velocities implied by the feet (4, 3)
         and foot rolling velocities (4, 3, default 0), m/s.
         """
-        Z = self.Z
+        Z = self.inputs
         Z[_Z_ACC] = specific_force_world
         Z[0:12:3] = y_rel_feet
         Z[1:12:3] = y_vel
@@ -276,36 +338,45 @@ class BaseKalmanFilter:
     def step(self, pat: int) -> None:
         """Predict over dt and correct with :attr:`inputs`, contact pattern ``pat`` (:meth:`pattern`).
 
-        One product gives x⁻ and the (negated) innovation H x⁻ − y; one product gives
-        P⁻, P⁻Hᵀ and S = H P⁻ Hᵀ + R of both blocks; one Cholesky solve per block gives
-        [Kᵀ | S⁻¹(Hx⁻ − y)], and one product per block P⁻Hᵀ [Kᵀ | …] = [K H P⁻ | K(Hx⁻ − y)].
+        One product gives x⁻ and g; one product gives P⁻ and M_k = I + P⁻A_k of both blocks;
+        one LU solve per block gives P = M_k⁻¹ P⁻ in place, one stacked product P g.
         """
-        if pat != self._pat:  # contact change: pattern-dependent columns
-            self._pat = pat
-            self._big[36:] = self._big_rows[pat]
-            self._FG[_N:] = self._G[pat]
-        XE, OUT, KPX = self._XE, self._OUT, self._KPX
-        np.matmul(self._FG, self.Z, out=XE)
-        np.matmul(self._P_aug, self._big, out=OUT)
-        self._Ext[:] = XE[_N:, :2].T
-        self._Ez[:] = XE[_N:, 2]
-        Bt0, Bt1 = self._Bt
-        _, sol0, info0 = lapack.dposv(self._Sk[0], Bt0.T)
-        _, sol1, info1 = lapack.dposv(self._Sk[1], Bt1.T)
-        if info0 or info1:
-            raise KalmanSolveError(f"innovation covariance not positive definite (dposv {info0}, {info1})")
-        PHt = self._PHt
-        np.matmul(PHt[0], sol0, out=KPX[0])
-        np.matmul(PHt[1], sol1, out=KPX[1])
-        np.subtract(self._Pm, KPX[:, :, :_N], out=self.P)
-        X = self.X
-        np.subtract(XE[:_N, :2], KPX[0, :, _N:], out=X[:, :2])
-        np.subtract(XE[:_N, 2], KPX[1, :, _N], out=X[:, 2])
+        src = self._cur
+        dst = 1 - src
+        np.matmul(self._FGs[pat], self.Z, self._XG)
+        np.matmul(self._views[src][0], self._bigs[pat], self._W[dst])
+        solve = self._solve
+        if solve is not None:
+            (args0, info0), (args1, info1) = solve[dst]
+            _DGESV(*args0)
+            _DGESV(*args1)
+            i0, i1 = info0.value, info1.value
+        else:  # f2py wrapper (copies), written back into the in-place layout
+            i0, i1 = self._solve_f2py(self._W[dst])
+        if i0 or i1:
+            raise KalmanSolveError(f"covariance update singular (dgesv {i0}, {i1})")
+        self._cur = dst
+        np.matmul(self._views[dst][2], self._g, self._D)
+        np.subtract(self._xm, self._Dx, self.X)
+
+    @staticmethod
+    def _solve_f2py(W: np.ndarray) -> tuple[int, int]:
+        infos = []
+        for k in range(2):
+            n2 = _N * _N
+            M = W[k, _W_M + k * n2 : _W_M + (k + 1) * n2].reshape(_N, _N).T  # column-major
+            B = W[k, _W_P:_W_M].reshape(_N, _N).T
+            _, _, sol, info = lapack.dgesv(M, B)
+            if not info:
+                B[...] = sol
+            infos.append(info)
+        return infos[0], infos[1]
 
     def symmetrise(self) -> None:
         """P ← (P + Pᵀ)/2 (round-off guard; the estimator calls it every 100 ticks)."""
-        np.add(self.P, self.P.transpose(0, 2, 1), out=self._PT)
-        np.multiply(self._PT, 0.5, out=self.P)
+        P = self.P
+        np.add(P, P.transpose(0, 2, 1), out=self._PT)
+        np.multiply(self._PT, 0.5, out=P)
 
     def __repr__(self) -> str:
         c = self.config

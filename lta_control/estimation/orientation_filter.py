@@ -74,10 +74,17 @@ class OrientationFilter:
             that avoid numpy per tick.
     """
 
-    def __init__(self, config: OrientationFilterConfig | None = None) -> None:
+    def __init__(self, config: OrientationFilterConfig | None = None, R: np.ndarray | None = None) -> None:
+        """``R``: optional C-contiguous (3, 3) float array to hold :attr:`R` (e.g. a view into a
+        caller's buffer that it fills itself, see ``update(write_matrix=False)``)."""
         self.config = config or OrientationFilterConfig()
-        self.R = np.eye(3)
-        self._R_flat = self.R.reshape(9)  # view: one slice assignment per tick
+        self._gains_of = None
+        if R is None:
+            R = np.eye(3)
+        elif R.shape != (3, 3) or R.dtype != np.float64 or not R.flags.c_contiguous:
+            raise ValueError("R must be a C-contiguous (3, 3) float64 array")
+        self.R = R
+        self._R_flat = R.reshape(9)  # view: one slice assignment per tick
         self.reset((0.0, 0.0, 0.0, 1.0))
 
     def reset(self, quat_xyzw, bias=(0.0, 0.0, 0.0)) -> None:
@@ -94,8 +101,13 @@ class OrientationFilter:
     @property
     def quat_xyzw(self) -> np.ndarray:
         """(4,) orientation base → world, x-y-z-w, unit norm, w >= 0."""
-        x, y, z, w = self._q
-        return np.array((x, y, z, w) if w >= 0.0 else (-x, -y, -z, -w))
+        return np.array(self.quat_floats)
+
+    @property
+    def quat_floats(self) -> tuple[float, float, float, float]:
+        """:attr:`quat_xyzw` as Python floats."""
+        q = self._q
+        return q if q[3] >= 0.0 else (-q[0], -q[1], -q[2], -q[3])
 
     @property
     def omega_body(self) -> np.ndarray:
@@ -119,6 +131,7 @@ class OrientationFilter:
         acc: np.ndarray | Sequence[float],
         dt: float,
         lin_acc_world: Sequence[float] | None = None,
+        write_matrix: bool = True,
     ) -> None:
         """One step with body-frame ``gyro`` (rad/s) and specific force ``acc`` (m/s²) over ``dt`` (s).
 
@@ -127,8 +140,13 @@ class OrientationFilter:
         (velocity-aided attitude), so sustained body accelerations do not tilt the estimate.
         Inputs must be finite (the caller checks, e.g.
         :class:`~lta_control.estimation.state_estimator.StateEstimator`).
+        ``write_matrix=False`` updates :attr:`rotation_floats` but leaves :attr:`R` to the caller
+        (who copies ``rotation_floats`` into it, row-major, before anyone reads it).
         """
         cfg = self.config
+        if cfg is not self._gains_of:
+            self._set_gains()
+        g, gate_g, kp, ki, lim = self._gains
         gx, gy, gz = gyro.tolist() if type(gyro) is np.ndarray else gyro
         ax, ay, az = acc.tolist() if type(acc) is np.ndarray else acc
         x, y, z, w = self._q
@@ -144,7 +162,7 @@ class OrientationFilter:
             az -= lz - w * tz + (x * ty - y * tx)
         an = math.sqrt(ax * ax + ay * ay + az * az)
         # accelerometer trust: 1 at |acc| = g, 0 beyond g·(1 ± acc_gate)
-        wa = 1.0 - abs(an - cfg.gravity) / (cfg.acc_gate * cfg.gravity)
+        wa = 1.0 - abs(an - g) / gate_g
         if wa > 0.0 and an > 0.0:
             ax, ay, az = ax / an, ay / an, az / an
             # v̂ = Rᵀ e_z (third row of R)
@@ -154,13 +172,11 @@ class OrientationFilter:
             ex = (ay * vz - az * vy) * wa
             ey = (az * vx - ax * vz) * wa
             ez = (ax * vy - ay * vx) * wa
-            ki_dt = cfg.ki * dt
-            lim = cfg.bias_limit
+            ki_dt = ki * dt
             bx = min(lim, max(-lim, bx - ki_dt * ex))
             by = min(lim, max(-lim, by - ki_dt * ey))
             bz = min(lim, max(-lim, bz - ki_dt * ez))
             self._b = (bx, by, bz)
-            kp = cfg.kp
             cx, cy, cz = kp * ex, kp * ey, kp * ez
         else:
             cx = cy = cz = 0.0
@@ -183,9 +199,14 @@ class OrientationFilter:
         )
         n = 1.0 / math.sqrt(x * x + y * y + z * z + w * w)
         self._q = (x * n, y * n, z * n, w * n)
-        self._write_rotation()
+        self._write_rotation(write_matrix)
 
-    def _write_rotation(self) -> None:
+    def _set_gains(self) -> None:
+        c = self.config
+        self._gains = (c.gravity, c.acc_gate * c.gravity, c.kp, c.ki, c.bias_limit)
+        self._gains_of = c
+
+    def _write_rotation(self, write_matrix: bool = True) -> None:
         x, y, z, w = self._q
         xx, yy, zz = x * x, y * y, z * z
         xy, xz, yz, wx, wy, wz = x * y, x * z, y * z, w * x, w * y, w * z
@@ -200,7 +221,8 @@ class OrientationFilter:
             2.0 * (yz + wx),
             1.0 - 2.0 * (xx + yy),
         )
-        self._R_flat[:] = Rf
+        if write_matrix:
+            self._R_flat[:] = Rf
 
     def __repr__(self) -> str:
         c = self.config

@@ -59,6 +59,8 @@ from lta_control.estimation.orientation_filter import OrientationFilter, Orienta
 from lta_control.types import ImuSample
 from robots.description import RobotDescription
 
+_BOOL = np.dtype(bool)
+
 
 class EstimationError(Exception):
     """Root of the state estimator's errors."""
@@ -105,7 +107,9 @@ class EstimatorConfig:
 class EstimatedState:
     """Snapshot of the estimate after one update (world frame z up, m, rad).
 
-    Its arrays are fresh copies (safe to keep); not frozen only because a frozen
+    Its arrays are fresh every tick (safe to keep; nothing writes into them later):
+    base_pos, base_quat, base_lin_vel and base_ang_vel are disjoint views of one new
+    13-float array per tick, the others are copies. Not frozen only because a frozen
     dataclass costs ~1.5 µs more to build per tick.
 
     base_pos: (3,) base-frame origin, m. base_quat: (4,) base → world, x-y-z-w.
@@ -150,7 +154,10 @@ class StateEstimator:
         kcfg = cfg.kalman
         if cfg.foot_height_from_radius:
             kcfg = replace(kcfg, foot_height=desc.foot_radius)
-        self.orientation = OrientationFilter(cfg.orientation)
+        # one per-tick work buffer, filled by one indexed assignment per tick (see update):
+        # [Mb (10×9) | R (3×3) | ZB (13×3)]
+        self._V = V = np.zeros(90 + 9 + 39)
+        self.orientation = OrientationFilter(cfg.orientation, R=V[90:99].reshape(3, 3))
         self.kalman = BaseKalmanFilter(kcfg, cfg.dt, cfg.gravity)
         r_imu = self.odometry.p_base_imu if cfg.imu_position is None else np.asarray(cfg.imu_position, float)
         if r_imu.shape != (3,) or not np.all(np.isfinite(r_imu)):
@@ -160,16 +167,24 @@ class StateEstimator:
         self._r_imu = tuple(float(v) for v in r_imu)
         self._rho = desc.foot_radius if cfg.rolling_feet else 0.0
         # base-frame map [p, v, w, 1] (4, 10) -> [y_rel, yv, u] (4, 9), see update()
-        Mb = np.zeros((10, 9))
+        self._Mb = Mb = V[:90].reshape(10, 9)
         Mb[0:3, 0:3] = np.eye(3)
         Mb[9, 0:3] = -r_imu
         Mb[3:6, 3:6] = -np.eye(3)
-        self._Mb = Mb
-        self._Mb_flat = Mb.reshape(90)  # view
-        self._Mb_idx = np.array([a * 9 + b for a, b in self._MB_IDX])
-        self._ZB = np.zeros((13, 3))
+        self._ZB = V[99:].reshape(13, 3)  # base-frame Kalman inputs, rotated by one product
         self._ZB_kin = self._ZB[:12].reshape(4, 9)
+        # per tick: the Mb entries that depend on ω and R, then R (row-major), then acc (ZB row 12)
+        self._V_idx = np.array([a * 9 + b for a, b in self._MB_IDX] + list(range(90, 99)) + [135, 136, 137])
         self._alpha = cfg.dt / (cfg.dt + cfg.lin_acc_tau)  # first-order low-pass of dv/dt
+        # per-tick constants and views (the arrays they point into live as long as self)
+        self._dt = cfg.dt
+        self._inv_dt = 1.0 / cfg.dt
+        self._aided = cfg.velocity_aided
+        self._kin = self.odometry.kin
+        self._kin_flat = self.odometry.kin.reshape(-1)  # view
+        self._kin_ones = np.ones(self._kin_flat.shape[0])  # kin · 1 is finite iff every entry is
+        self._Rt = self.orientation.R.T  # view, R is rewritten in place
+        self._pv = self.kalman.X[:2]  # view: IMU position and velocity
         self.rejected = 0
         self.ticks = 0
         self.t = 0.0
@@ -204,62 +219,87 @@ class StateEstimator:
 
         A non-finite IMU sample or leg joint value skips the tick (see module docstring).
         """
-        cfg = self.config
         gyro, acc = imu.gyro.tolist(), imu.acc.tolist()
         if len(gyro) != 3 or len(acc) != 3 or not math.isfinite(sum(gyro) + sum(acc)):
             return self._reject(imu, q, dq, contact)
-        ori, kf, odo = self.orientation, self.kalman, self.odometry
-        odo.update(q, dq)
-        if not math.isfinite(odo.kin.sum()):
+        self.odometry.update(q, dq)
+        if not math.isfinite(self._kin_flat.dot(self._kin_ones)):  # any NaN/inf in the kinematics
             return self._reject(imu, q, dq, contact)
-        pat = kf.pattern(contact)
-        self.t += cfg.dt
-        self.ticks += 1
-        ori.update(gyro, acc, cfg.dt, self._lin_acc if cfg.velocity_aided else None)
-        wx, wy, wz = ori.omega_floats
-        r = ori.rotation_floats
+        c0, c1, c2, c3 = contact.tolist() if type(contact) is np.ndarray else contact
+        pat = (1 if c0 else 0) | (2 if c1 else 0) | (4 if c2 else 0) | (8 if c3 else 0)
+        self.t = t = self.t + self._dt
+        self.ticks = ticks = self.ticks + 1
+        ori, kf = self.orientation, self.kalman
+        ori.update(gyro, acc, self._dt, self._lin_acc if self._aided else None, write_matrix=False)
+        wx, wy, wz = ori._w
+        r = ori._Rf
         # Base-frame kinematics, one product [p_i, ṗ_i, w_i, 1] @ Mb (rows of the foot):
         #   y_rel_b = p_i − r_imu
         #   yv_b    = −ṗ_i − ω × (p_i − r_imu) + u_b       (IMU velocity implied by foot i)
         #   u_b     = (ω + w_i) × c,  c = ρ Rᵀe_z           (rolling sphere centre velocity)
+        # and R itself and the accelerometer row of ZB, all in one assignment.
         rho = self._rho
         cx, cy, cz = rho * r[6], rho * r[7], rho * r[8]
         rx, ry, rz = self._r_imu
         sx, sy, sz = rx + cx, ry + cy, rz + cz
-        self._Mb_flat[self._Mb_idx] = (
+        ax, ay, az = acc
+        self._V[self._V_idx] = (
             -wz, wy, wz, -wx, -wy, wx,
             -cz, cy, cz, -cx, -cy, cx,
             -cz, cy, cz, -cx, -cy, cx,
             wy * sz - wz * sy, wz * sx - wx * sz, wx * sy - wy * sx,
             wy * cz - wz * cy, wz * cx - wx * cz, wx * cy - wy * cx,
+            *r, ax, ay, az,
         )  # fmt: skip
-        ZB = self._ZB
-        np.matmul(odo.kin, self._Mb, out=self._ZB_kin)
-        ZB[12] = acc
-        np.matmul(ZB, ori.R.T, out=kf.inputs)  # to world axes
+        np.matmul(self._kin, self._Mb, self._ZB_kin)
+        np.matmul(self._ZB, self._Rt, kf.inputs)  # to world axes
         kf.step(pat)
-        if self.ticks % 100 == 0:
+        if ticks % 100 == 0:
             kf.symmetrise()
-        if cfg.velocity_aided:
-            vx, vy, vz = kf.velocity.tolist()
-            px, py, pz = self._v_prev
+        (px, py, pz), (vx, vy, vz) = self._pv.tolist()
+        if self._aided:
+            ux, uy, uz = self._v_prev
             ax, ay, az = self._lin_acc
-            k, inv_dt = self._alpha, 1.0 / cfg.dt
+            k, inv_dt = self._alpha, self._inv_dt
             self._lin_acc = (
-                ax + k * ((vx - px) * inv_dt - ax),
-                ay + k * ((vy - py) * inv_dt - ay),
-                az + k * ((vz - pz) * inv_dt - az),
+                ax + k * ((vx - ux) * inv_dt - ax),
+                ay + k * ((vy - uy) * inv_dt - ay),
+                az + k * ((vz - uz) * inv_dt - az),
             )
             self._v_prev = (vx, vy, vz)
-        self._last = s = self._state(True, contact)
+        # the returned state (same arithmetic as _state)
+        lx = r[0] * rx + r[1] * ry + r[2] * rz  # lever R r_imu
+        ly = r[3] * rx + r[4] * ry + r[5] * rz
+        lz = r[6] * rx + r[7] * ry + r[8] * rz
+        ox = r[0] * wx + r[1] * wy + r[2] * wz  # ω_w = R ω
+        oy = r[3] * wx + r[4] * wy + r[5] * wz
+        oz = r[6] * wx + r[7] * wy + r[8] * wz
+        qx, qy, qz, qw = ori._q
+        if qw < 0.0:
+            qx, qy, qz, qw = -qx, -qy, -qz, -qw
+        buf = np.array(
+            (
+                px - lx, py - ly, pz - lz,
+                vx - (oy * lz - oz * ly), vy - (oz * lx - ox * lz), vz - (ox * ly - oy * lx),
+                ox, oy, oz,
+                qx, qy, qz, qw,
+            )
+        )  # fmt: skip
+        if type(contact) is np.ndarray and contact.dtype is _BOOL and contact.shape == (4,):
+            contact = contact.copy()
+        else:
+            contact = np.array(contact, dtype=bool)
+        self._last = s = EstimatedState(
+            t, buf[0:3], buf[9:13], ori.R.copy(), buf[3:6], buf[6:9], kf.feet.copy(), contact, True
+        )
         return s
 
     def _state(self, valid: bool, contact) -> EstimatedState:
         ori, kf = self.orientation, self.kalman
+        (px, py, pz), (vx, vy, vz) = self._pv.tolist()
         r = ori.rotation_floats
         wx, wy, wz = ori.omega_floats
         rx, ry, rz = self._r_imu
-        (px, py, pz), (vx, vy, vz) = kf.X[:2].tolist()
         # lever = R r_imu, ω_w = R ω
         lx = r[0] * rx + r[1] * ry + r[2] * rz
         ly = r[3] * rx + r[4] * ry + r[5] * rz
@@ -267,13 +307,21 @@ class StateEstimator:
         ox = r[0] * wx + r[1] * wy + r[2] * wz
         oy = r[3] * wx + r[4] * wy + r[5] * wz
         oz = r[6] * wx + r[7] * wy + r[8] * wz
+        buf = np.array(
+            (
+                px - lx, py - ly, pz - lz,
+                vx - (oy * lz - oz * ly), vy - (oz * lx - ox * lz), vz - (ox * ly - oy * lx),
+                ox, oy, oz,
+                *ori.quat_floats,
+            )
+        )  # fmt: skip
         return EstimatedState(
             self.t,
-            np.array((px - lx, py - ly, pz - lz)),
-            ori.quat_xyzw,
+            buf[0:3],
+            buf[9:13],
             ori.R.copy(),
-            np.array((vx - (oy * lz - oz * ly), vy - (oz * lx - ox * lz), vz - (ox * ly - oy * lx))),
-            np.array((ox, oy, oz)),
+            buf[3:6],
+            buf[6:9],
             kf.feet.copy(),
             np.array(contact, dtype=bool),
             valid,
