@@ -92,6 +92,20 @@ def test_froude_ladder_up_and_down_with_bio_transitions():
     assert all(t["t_end"] is not None and t["t_end"] >= t["t_start"] for t in r["transitions"])
 
 
+def test_profile_gait_column_drives_arbitrary_transitions(tmp_path):
+    """Ch. 5 transitions between gaits named in the profile (eqs 5.2-5.3), walking at 0.3 m/s."""
+    f = tmp_path / "gaits.csv"
+    f.write_text(
+        "t,vx,vy,wz,gait\n0,0,0,0,stand\n1,0.3,0,0,trot\n3,0.3,0,0,walking_trot\n5,0.3,0,0,run\n7,0.3,0,0,\n"
+    )
+    r = run_walk(WalkConfig(gait="trot", duration_s=7.5, seed=8, method="arbitrary"), load_csv(f))
+    assert not r["fell"], r
+    pairs = [(t["from"], t["to"]) for t in r["transitions"]]
+    assert pairs == [("stand", "trot"), ("trot", "walking_trot"), ("walking_trot", "run")]
+    assert all(t["t_end"] is not None for t in r["transitions"])
+    assert r["gait_time_s"]["run"] > 1.5 and r["gait_time_s"]["walking_trot"] > 1.0
+
+
 def test_cli_rejects_bad_gait_and_profile_with_named_errors(tmp_path, capsys):
     assert main(["walk", "--gait", "gallop", "--duration", "1"]) == 2
     err = capsys.readouterr().err
