@@ -79,6 +79,7 @@ class WalkerConfig:
     touchdown_depth: float = 0.0
     base_feedback: float = 0.005
     velocity_feedback: float = 1.0
+    velocity_feedback_limit: float = 0.15  # m/s (rad/s: twice this)
     scheduler: dict = field(default_factory=dict)  # SchedulerConfig overrides (method, ...)
 
 
@@ -202,11 +203,10 @@ class KinematicWalker:
         # Base target: integrate the command in the target-yaw frame, leashed to the estimate.
         c, s = np.cos(self.yaw_ref), np.sin(self.yaw_ref)
         vx, vy = c * cmd.vx - s * cmd.vy, s * cmd.vx + c * cmd.vy
-        kv = cfg.velocity_feedback
-        if kv > 0.0:
-            vx += kv * (vx - float(state.lin_vel[0]))
-            vy += kv * (vy - float(state.lin_vel[1]))
-        wz = cmd.wz + kv * (cmd.wz - float(state.ang_vel[2]))
+        kv, lim = cfg.velocity_feedback, cfg.velocity_feedback_limit
+        vx += float(np.clip(kv * (vx - float(state.lin_vel[0])), -lim, lim))
+        vy += float(np.clip(kv * (vy - float(state.lin_vel[1])), -lim, lim))
+        wz = cmd.wz + float(np.clip(kv * (cmd.wz - float(state.ang_vel[2])), -2.0 * lim, 2.0 * lim))
         self.base_ref[0] += vx * cfg.dt
         self.base_ref[1] += vy * cfg.dt
         self.yaw_ref += wz * cfg.dt
