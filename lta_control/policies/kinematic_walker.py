@@ -28,7 +28,9 @@ state): with the IK base reset to the measured one every tick (the teleop
 controller's choice) the attitude error is re-commanded every tick and integrates
 in the joint set-points — a 1 Hz roll rocking, max roll 0.23 rad, and falls for
 base gains ≥ 200 1/s. Pulled in at 0.5 %/tick: max roll 0.046 rad, median speed
-error 0.035 m/s; 2 %/tick overshoots the speed, 0.1 %/tick drifts.
+error 0.035 m/s; 2 %/tick overshoots the speed, 0.1 %/tick drifts. Feet commanded 1-2 cm
+into the ground at touchdown (to land a lagging swing foot on time) made it worse
+(max roll 0.23-0.47 rad, one fall), so footholds stay on the ground plane.
 """
 
 from __future__ import annotations
@@ -72,11 +74,12 @@ class WalkerConfig:
     w_swing: float = 3.0
     w_joint: float = 0.02
     base_leash: float = 0.05  # m: the integrated base target stays this close to the estimate
-    max_speed: tuple[float, float] = (1.2, 0.8)  # |v_xy| m/s, |ω_z| rad/s command caps
+    # |v_xy| m/s, |ω_z| rad/s command caps: 1.5 m/s trot was measured stable (ramps at
+    # 0.4 and 1.0 m/s², 10 seeds each); beyond that nothing was tested.
+    max_speed: tuple[float, float] = (1.5, 0.8)
     # Raibert feedback gain as a multiple of the capture-point gain sqrt(h/g): 0.5 from the
     # sweep (0 / 0.5 / 1 / 2 at 0.5 m/s trot: max roll 0.28 / 0.09 / - / 0.65 rad).
     foothold_feedback: float = 0.5
-    touchdown_depth: float = 0.0
     base_feedback: float = 0.005
     velocity_feedback: float = 1.0
     velocity_feedback_limit: float = 0.15  # m/s (rad/s: twice this)
@@ -229,15 +232,9 @@ class KinematicWalker:
             if ref.c_ref[i]:
                 if self._swinging[i]:
                     if feet is None:
-                        feet = (
-                            self.measured_feet(state, q_joints)
-                            if a >= 1.0
-                            else np.array(
-                                [self.kin.placement(self.frames.feet[k]).translation for k in FOOT_ORDER]
-                            )
-                        )
+                        feet = self.measured_feet(state, q_joints) if a >= 1.0 else self.ik_feet()
                     self.hold[i] = feet[i]
-                    self.hold[i, 2] = min(feet[i, 2], self.scheduler.config.ground_z) - cfg.touchdown_depth
+                    self.hold[i, 2] = min(feet[i, 2], self.scheduler.config.ground_z)
                     self._swinging[i] = False
                     task.set_weights(self._w_stance)
                 task.set_target(self.hold[i], self._eye, self._zero6)
@@ -248,10 +245,7 @@ class KinematicWalker:
                     task.set_weights(self._w_swing)
                 v = np.zeros(6)
                 v[:3] = ref.v_ref[i]
-                p = ref.p_ref[i].copy()
-                sp = float(ref.swing_progress[i])
-                p[2] -= cfg.touchdown_depth * sp * sp * sp * (10.0 + sp * (-15.0 + 6.0 * sp))
-                task.set_target(p, self._eye, v)
+                task.set_target(ref.p_ref[i].copy(), self._eye, v)
         try:
             dq = self.ik.solve()
         except InfeasibleQPError:
