@@ -186,3 +186,16 @@ def test_ts4_trots_after_the_right_hand_and_stops_on_four_feet():
     # ±3 cm, 1.3 s period, decaying) but does not creep away.
     assert x_stop is not None and abs(m.base_pos[0] - x_stop) < 0.05, (ctl.transitions, x_stop)
     assert np.linalg.norm(m.base_lin_vel[:2]) < 0.1
+
+
+def test_shipped_sample_profile_walks_turns_and_changes_gait():
+    from pathlib import Path
+
+    f = Path(__file__).resolve().parents[1] / "recordings" / "profiles" / "walk_turn_gaits.csv"
+    r = run_walk(WalkConfig(gait="trot", duration_s=20.0, seed=9, method="arbitrary"), load_csv(f))
+    assert not r["fell"], r
+    pairs = [(t["from"], t["to"]) for t in r["transitions"]]
+    assert pairs == [("stand", "trot"), ("trot", "walking_trot"), ("walking_trot", "run"), ("run", "stand")]
+    # ω_z ramps 0 -> 0.4 rad/s over 3 s, holds 3 s, ramps down over 1 s: 2.0 rad.
+    assert r["heading_change_rad"] == pytest.approx(2.0, rel=0.2)
+    assert r["max_roll_rad"] < 0.25
