@@ -28,7 +28,10 @@ state): with the IK base reset to the measured one every tick (the teleop
 controller's choice) the attitude error is re-commanded every tick and integrates
 in the joint set-points — a 1 Hz roll rocking, max roll 0.23 rad, and falls for
 base gains ≥ 200 1/s. Pulled in at 0.5 %/tick: max roll 0.046 rad, median speed
-error 0.035 m/s; 2 %/tick overshoots the speed, 0.1 %/tick drifts. Feet commanded 1-2 cm
+error 0.035 m/s; 2 %/tick overshoots the speed by 0.08 m/s; 10 %/tick: max roll 0.071 rad.
+The k_v correction is clipped to ±0.15 m/s: unbounded, a body lagging in a gait
+transition made it double the demand and the robot surged to 2.6 m/s at a 1.2 m/s
+command (bench/gait_transitions.py, 1 m/s² ramps). Feet commanded 1-2 cm
 into the ground at touchdown (to land a lagging swing foot on time) made it worse
 (max roll 0.23-0.47 rad, one fall), so footholds stay on the ground plane.
 """
