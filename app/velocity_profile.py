@@ -20,6 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
+from lta_control.gait.gait_table import Gait
+
+_GAITS = frozenset(g.value for g in Gait)
+
 
 class ProfileError(ValueError):
     """The profile spec or file is malformed (message names the spec, or file:line)."""
@@ -123,7 +127,13 @@ def load_csv(path: Path) -> VelocityProfile:
             raise ProfileError(f"{path}:{lineno}: t must increase (t={vals[0]} after {ts[-1]})")
         ts.append(vals[0])
         vs.append(vals[1:])
-        gaits.append(row[4].strip() if len(header) == 5 and row[4].strip() else None)
+        g = row[4].strip() if len(header) == 5 and row[4].strip() else None
+        if g is not None and g not in _GAITS:
+            raise ProfileError(
+                f"{path}:{lineno}: gait {g!r}: choose one of {', '.join(sorted(_GAITS))} "
+                "(the static crawl is its own controller: use --gait crawl)"
+            )
+        gaits.append(g)
     if not ts:
         raise ProfileError(f"{path}: no rows after the header")
     for i in range(1, len(gaits)):

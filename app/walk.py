@@ -19,14 +19,18 @@ import numpy as np
 import pinocchio as pin
 
 from app.backends.mujoco_sim import MujocoSim
-from app.velocity_profile import VelocityProfile
+from app.velocity_profile import ProfileSample, VelocityProfile
 from lta_control.estimation.state_estimator import EstimatorConfig, StateEstimator
 from lta_control.gait.gait_table import Gait
 from lta_control.gait.scheduler import TransitionMethod, VelocityCommand
+from lta_control.metrics.external_work import rigid_body_energy
 from lta_control.metrics.locomotion_metrics import LocomotionMetrics, LocomotionMetricsConfig
 from lta_control.policies.kinematic_walker import KinematicWalker, WalkerConfig, WalkerState
 from lta_control.types import ImuSample
 from robots import registry
+
+#: Contact flickers shorter than this are not strides (the shortest gait period is 0.3 s).
+MIN_STRIDE_S = 0.1
 
 GAIT_CHOICES = (*(g.value for g in Gait if g is not Gait.amble_ch4), "crawl", "auto")
 
@@ -99,7 +103,9 @@ def run_walk(cfg: WalkConfig, profile: VelocityProfile) -> dict:
     mass = float(pin.computeTotalMass(model))
     tau_lim = np.array([j.effort for j in desc.joints])
     metrics = LocomotionMetrics(
-        LocomotionMetricsConfig(mass_kg=mass, tau_lim=tau_lim, max_leg_length_m=walker.max_leg_length)
+        LocomotionMetricsConfig(
+            mass_kg=mass, tau_lim=tau_lim, max_leg_length_m=walker.max_leg_length, min_stride_s=MIN_STRIDE_S
+        )
     )
     fixed = None if cfg.gait == "auto" else Gait(cfg.gait)
     dt = wcfg.dt
@@ -133,9 +139,15 @@ def run_walk(cfg: WalkConfig, profile: VelocityProfile) -> dict:
         ref = walker.reference
         assert ref is not None
         name = "transition" if ref.kappa else ref.gait.value
-        if rec.record(t, m, e.base_pos, e.base_lin_vel, s, ref.c_ref, name, float(ref.phase[0]), sim.tau):
+        c = walker.command  # tracking is scored against what the walker was asked (capped)
+        tracked = ProfileSample(c.vx, c.vy, c.wz, s.gait)
+        if rec.record(
+            t, m, e.base_pos, e.base_lin_vel, tracked, ref.c_ref, name, float(ref.phase[0]), sim.tau
+        ):
             break
     wall = time.perf_counter() - wall0
+    sched = walker.scheduler
+    records = [*sched.transitions, *([sched.open_transition] if sched.in_transition else [])]
     transitions = [
         {
             "from": str(a.value),
@@ -143,7 +155,7 @@ def run_walk(cfg: WalkConfig, profile: VelocityProfile) -> dict:
             "t_start": round(t0, 4),
             "t_end": None if t1 is None else round(t1, 4),
         }
-        for a, b, t0, t1 in walker.scheduler.transitions
+        for a, b, t0, t1 in records
     ]
     return rec.report(
         {
@@ -154,6 +166,10 @@ def run_walk(cfg: WalkConfig, profile: VelocityProfile) -> dict:
             "seed": cfg.seed,
             "state_source": cfg.state_source,
             "floor_friction": friction,
+            "command_caps": {
+                "speed_mps": walker.config.max_speed[0],
+                "yaw_rate_radps": walker.config.max_speed[1],
+            },
         },
         transitions,
         walker.qp_failures,
@@ -188,6 +204,7 @@ class WalkRecorder:
         dt: float,
     ) -> None:
         self.model, self.data = model, model.createData()
+        self.g = float(np.linalg.norm(model.gravity.linear))
         self.iq, self.iv = iq, iv
         self.metrics = metrics
         self.z_nom, self.dt = z_nom, dt
@@ -237,8 +254,7 @@ class WalkRecorder:
         vf[:3] = R.T @ v
         vf[3:6] = R.T @ m.base_ang_vel
         vf[self.iv] = m.dq
-        e_k = pin.computeKineticEnergy(self.model, self.data, q, vf)
-        e_p = pin.computePotentialEnergy(self.model, self.data, q)
+        e_k, e_p = self._body_energy(q, vf)
         cycle_start = phase0 < self._phase0
         self._phase0 = phase0
         self.metrics.update(
@@ -247,6 +263,24 @@ class WalkRecorder:
         if abs(roll) > 0.8 or abs(pitch) > 0.8 or m.base_pos[2] < 0.5 * self.z_nom:
             self.fell, self.t_fall = True, t
         return self.fell
+
+    def _body_energy(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
+        """(E_k, E_p) of the body as one rigid body, J: ½ m|v_com|² + ½ ωᵀ I_G ω, m g z_com.
+
+        The external work of eq 5.13 is that of the centre of mass (Cavagna); the whole
+        robot's kinetic energy would add the legs' swing (internal work). ω is the
+        centroidal angular velocity I_G⁻¹ h_ang (pinocchio ccrba, world axes at the CoM).
+        """
+        model, data = self.model, self.data
+        pin.ccrba(model, data, q, v)
+        m = data.Ig.mass
+        h = data.hg
+        v_com = h.linear / m
+        L = h.angular
+        I_G = data.Ig.inertia
+        omega = np.linalg.solve(I_G, L)
+        e_k, _ = rigid_body_energy(m, v_com, omega, I_G, 0.0, self.g)
+        return e_k, m * self.g * float(data.com[0][2])
 
     def report(self, head: dict, transitions: list[dict], qp_failures: int, wall_s: float) -> dict:
         summary = self.metrics.summary("run")

@@ -13,8 +13,8 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from app.velocity_profile import VelocityProfile
-from app.walk import SensorNoise, WalkConfig, WalkRecorder, seeded_start
+from app.velocity_profile import ProfileSample, VelocityProfile
+from app.walk import MIN_STRIDE_S, SensorNoise, WalkConfig, WalkRecorder, seeded_start
 from lta_control.estimation.state_estimator import EstimatorConfig, StateEstimator
 from lta_control.metrics.locomotion_metrics import LocomotionMetrics, LocomotionMetricsConfig
 from lta_control.policies.kinematic_walker import max_leg_length
@@ -38,11 +38,13 @@ def run_crawl(cfg: WalkConfig, profile: VelocityProfile) -> dict:
             mass_kg=float(pin.computeTotalMass(model)),
             tau_lim=np.array([j.effort for j in desc.joints]),
             max_leg_length_m=max_leg_length(ctl.kin, ctl.frames),
+            min_stride_s=MIN_STRIDE_S,
         )
     )
     rec = WalkRecorder(model, ctl.frames.iq, ctl.frames.iv, metrics, desc.home_base_height, dt)
     noise = SensorNoise(rng, cfg)
     c_ref = np.ones(4, dtype=bool)
+    caps = ctl.config.crawl
     n = round(cfg.duration_s / dt)
     wall0 = time.perf_counter()
     for i in range(n):
@@ -51,6 +53,14 @@ def run_crawl(cfg: WalkConfig, profile: VelocityProfile) -> dict:
         e = est.update(noise.imu(sim.imu()), noise.encoders(m.q), m.dq, m.foot_contact)
         s = profile.at(t)
         out = ctl.crawl_step(t, m, np.array([s.vx, s.vy]), s.wz)
+        # Scored against the command the crawl actually follows (its speed caps).
+        v = np.array([s.vx, s.vy])
+        n = float(np.linalg.norm(v))
+        if n > caps.max_speed:
+            v *= caps.max_speed / n
+        s = ProfileSample(
+            float(v[0]), float(v[1]), float(np.clip(s.wz, -caps.max_yaw_rate, caps.max_yaw_rate)), None
+        )
         rec.tick_us.append(ctl.tick_us)
         sim.apply(out, dt)
         crawl = ctl.walk_crawl

@@ -59,6 +59,7 @@ def test_csv_interpolates_velocities_and_holds_gaits(tmp_path):
         ("t,vx,vy,wz\n# note\n0,0,0\n", ":3: expected 4 fields"),
         ("t,vx,vy,wz\n0,0,nan,0\n", ":2: non-finite"),
         ("t,vx,vy,wz\n", "no rows"),
+        ("t,vx,vy,wz,gait\n0,0,0,0,trot\n1,0,0,0,gallop\n", ":3: gait 'gallop'"),
     ],
 )
 def test_bad_csv_names_file_and_line(tmp_path, text, where):

@@ -89,7 +89,9 @@ def test_froude_ladder_up_and_down_with_bio_transitions():
     up = [(t["from"], t["to"]) for t in r["transitions"]]
     assert up[:3] == [("stand", "amble_ch4"), ("amble_ch4", "walking_trot"), ("walking_trot", "trot")]
     assert ("trot", "walking_trot") in up and up[-1][1] in ("stand", "amble_ch4")
-    assert all(t["t_end"] is not None and t["t_end"] >= t["t_start"] for t in r["transitions"])
+    # Every transition finished except, possibly, one still running when the run ended.
+    done = r["transitions"][:-1] if r["transitions"][-1]["t_end"] is None else r["transitions"]
+    assert all(t["t_end"] >= t["t_start"] for t in done)
 
 
 def test_profile_gait_column_drives_arbitrary_transitions(tmp_path):
@@ -199,3 +201,55 @@ def test_shipped_sample_profile_walks_turns_and_changes_gait():
     # ω_z ramps 0 -> 0.4 rad/s over 3 s, holds 3 s, ramps down over 1 s: 2.0 rad.
     assert r["heading_change_rad"] == pytest.approx(2.0, rel=0.2)
     assert r["max_roll_rad"] < 0.25
+
+
+def test_ts4_walk_after_ts1_keeps_the_arm_where_teleop_left_it():
+    """IK only: TS1a moves the EE 10 cm, then TS4 trots in place; the arm stays welded there."""
+    import numpy as np
+
+    from lta_control.teleop.config import TeleopConfig
+    from lta_control.teleop.controller import TeleopController
+    from lta_control.teleop.operator_frame import HandPose, OperatorFrame
+    from robots import registry
+
+    def flex(code: str) -> np.ndarray:
+        return np.array([1.3 if c == "1" else 0.0 for c in code])
+
+    desc = registry.get("b1_z1")
+    ctl = TeleopController(desc, TeleopConfig(ts4_gait="trot"))
+    hand0 = np.array([0.35, -0.25, 0.25])
+    left = HandPose(np.array([0.35, 0.25, 0.25]), np.eye(3))
+    phases = [(1.5, "11111", "00000", 0.10), (0.8, "00000", "00000", 0.10), (2.0, "10110", "11111", 0.10)]
+    t = 0.0
+    rel = []
+    for dur, right_code, left_code, dx in phases:
+        for _ in range(round(dur / 0.002)):
+            ramp = min(1.0, t / 1.0)
+            hand = HandPose(hand0 + np.array([dx * ramp, 0.0, 0.0]), np.eye(3))
+            ctl.step(t, OperatorFrame(t, hand, left, None, flex(right_code), flex(left_code)))
+            t += 0.002
+            if ctl.strategy_name == "TS4":
+                M_b = ctl.kin.placement(ctl.frames.base)
+                M_e = ctl.kin.placement(ctl.frames.ee)
+                rel.append(M_b.rotation.T @ (M_e.translation - M_b.translation))
+    assert ctl.qp_failures == 0, ctl.last_error
+    assert len(rel) > 500
+    rel = np.array(rel)
+    # EE in the base frame: constant while trotting (welded), and not back at home.
+    assert np.max(np.linalg.norm(rel - rel[0], axis=1)) < 0.005
+    home = TeleopController(desc)
+    M_b, M_e = home.kin.placement(home.frames.base), home.kin.placement(home.frames.ee)
+    assert np.linalg.norm(rel[0] - M_b.rotation.T @ (M_e.translation - M_b.translation)) > 0.05
+
+
+def test_crawl_step_runs_whatever_ts4_gait_is_configured():
+    import numpy as np
+
+    from lta_control.teleop.config import TeleopConfig
+    from lta_control.teleop.controller import TeleopController
+    from robots import registry
+
+    ctl = TeleopController(registry.get("b1_z1"), TeleopConfig(ts4_gait="trot"))
+    for i in range(50):
+        cmd = ctl.crawl_step(i * 0.002, None, np.array([0.05, 0.0]), 0.0)
+    assert ctl.strategy_name == "TS4" and np.all(np.isfinite(cmd.q))

@@ -376,6 +376,23 @@ class GaitScheduler:
         """Time of the next tick, s."""
         return self._tick * self._dt
 
+    @property
+    def open_transition(self) -> TransitionRecord | None:
+        """The transition in progress (``t_end`` None), or None."""
+        if not self._active:
+            return None
+        return TransitionRecord(self._from_label, self._target, self._t_start, None)
+
+    def set_hold(self, leg: int, p_world: tuple[float, float, float] | np.ndarray) -> None:
+        """Where stance foot ``leg`` (FOOT_ORDER index) really is, world m.
+
+        The scheduler holds a landed foot at its foothold target; a controller whose
+        foot landed elsewhere reports it here, so the next swing starts from the real
+        foot and not with a step of the touchdown error.
+        """
+        h = self._hold[leg]
+        h[0], h[1], h[2] = float(p_world[0]), float(p_world[1]), float(p_world[2])
+
     # ------------------------------------------------------------ transitions
     def _begin(self, new: Gait, omega: float, t: float) -> None:
         cfg = self.config

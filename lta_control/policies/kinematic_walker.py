@@ -117,11 +117,7 @@ class KinematicWalker:
             self.kin, desc.base_frame, np.ones(6) * cfg.w_base, cfg.base_gain, name="base"
         )
         self.ik.add_task(self.base_task)
-        self.ik.add_constraint(
-            HaltConstraint(
-                self.kin, desc.ee_frame, np.ones(6, bool), relative_to=desc.base_frame, name="ee@base"
-            )
-        )
+        self._weld_arm()
         self.foot_tasks = [
             FrameTask(self.kin, desc.foot_frames[k], _POS * cfg.w_stance, cfg.foot_gain, name=f"foot:{k}")
             for k in FOOT_ORDER
@@ -151,6 +147,8 @@ class KinematicWalker:
         self.base_ref = pb.copy()
         self.yaw_ref = 0.0
         self.qp_failures = 0
+        self.command = VelocityCommand(0.0, 0.0, 0.0, Gait.stand)
+        self.dq = np.zeros(self.kin.nv)
         self.tick_us = 0.0
         self.reference: GaitReference | None = None
         self._w_stance = _POS * cfg.w_stance
@@ -159,18 +157,34 @@ class KinematicWalker:
         self._v6 = np.zeros(6)
         self._eye = np.eye(3)
 
+    def _weld_arm(self) -> None:
+        """Lock the EE to the base where it is now (6-DoF halt relative to the base, eq 3.12)."""
+        d = self.desc
+        self.ik.add_constraint(
+            HaltConstraint(self.kin, d.ee_frame, np.ones(6, bool), relative_to=d.base_frame, name="ee@base")
+        )
+
     def reset(self, q: np.ndarray) -> None:
-        """Start from configuration q (pinocchio order) standing, targets where the robot is."""
+        """Start from configuration q (pinocchio order) standing, targets where the robot is.
+
+        The arm is welded to the base in its pose at q (teleop may have moved it); feet
+        the IK has above the ground are held on the ground.
+        """
         self.q = q.copy()
         self.kin.update(self.q)
+        self._weld_arm()
         M = self.kin.placement(self.frames.base)
         self.base_ref = M.translation.copy()
         self.yaw_ref = float(np.arctan2(M.rotation[1, 0], M.rotation[0, 0]))
         self.hold = self.ik_feet()
+        np.minimum(self.hold[:, 2], self.scheduler.config.ground_z, out=self.hold[:, 2])
         self._swinging[:] = False
+        self.qp_failures = 0
         self.joint_task.dq_prev = np.zeros(self.kin.nv)
         self.reference = None
         self.scheduler = GaitScheduler(self.scheduler.config, self.hold, Gait.stand)
+        self.command = VelocityCommand(0.0, 0.0, 0.0, Gait.stand)
+        self.dq = np.zeros(self.kin.nv)
         for i, task in enumerate(self.foot_tasks):
             task.set_weights(self._w_stance)
             task.set_target(self.hold[i], self._eye, self._zero6)
@@ -182,6 +196,15 @@ class KinematicWalker:
         q[self.frames.iq] = q_joints
         pin.framesForwardKinematics(self.kin.model, self._meas_data, q)
         return np.array([self._meas_data.oMf[self.frames.feet[k]].translation for k in FOOT_ORDER])
+
+    def ik_base_velocity(self) -> tuple[np.ndarray, np.ndarray]:
+        """World linear (m/s) and angular (rad/s) base velocity of the last IK solve.
+
+        The stand-in for a measurement when there is none (IK-only runs): zero would
+        make the velocity feedback push by its full clip every tick.
+        """
+        R = self.kin.placement(self.frames.base).rotation
+        return R @ self.dq[:3], R @ self.dq[3:6]
 
     def ik_feet(self) -> np.ndarray:
         """(4, 3) foot positions of the IK model (its world), m."""
@@ -204,6 +227,7 @@ class KinematicWalker:
         pb, R = M.translation, M.rotation
         yaw = float(np.arctan2(R[1, 0], R[0, 0]))
         cmd = _capped(cmd, cfg.max_speed)
+        self.command = cmd  # what the walker tracks (capped), for reports
         ref = self.scheduler.update(cmd, BaseState(pb, yaw, state.lin_vel, float(state.ang_vel[2])))
         self.reference = ref
         # Base target: integrate the command in the target-yaw frame, leashed to the estimate.
@@ -238,6 +262,7 @@ class KinematicWalker:
                         feet = self.measured_feet(state, q_joints) if a >= 1.0 else self.ik_feet()
                     self.hold[i] = feet[i]
                     self.hold[i, 2] = min(feet[i, 2], self.scheduler.config.ground_z)
+                    self.scheduler.set_hold(i, self.hold[i])
                     self._swinging[i] = False
                     task.set_weights(self._w_stance)
                 task.set_target(self.hold[i], self._eye, self._zero6)
@@ -256,6 +281,7 @@ class KinematicWalker:
             self.qp_failures += 1
             dq = np.zeros(self.kin.nv)
         self.joint_task.dq_prev = dq
+        self.dq = dq
         tau = self.feedforward.torques(self.q, stance_fids)
         self.q = self.kin.integrate(self.q, dq, cfg.dt)
         f = self.frames

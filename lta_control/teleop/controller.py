@@ -328,7 +328,8 @@ class TeleopController:
                 config=self.config.crawl,
             )
             self.begin_crawl(crawl)
-            self.strategy = make_strategy(self, "TS4")
+            # A label only (the crawl is driven here, not by a strategy's update).
+            self.strategy = Strategy(self, "TS4")
             self.transitions.append(("TS4", t))
         self.crawl_tick(crawl, np.asarray(v_body, dtype=float), float(yaw_rate))
         self.velocity_command = np.array([v_body[0], v_body[1], yaw_rate])

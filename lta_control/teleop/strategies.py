@@ -416,6 +416,9 @@ class GaitWalk(Strategy):
     """
 
     solves = False
+    command: JointCommand | None = None
+    #: ticks that all four feet must be down (planned and measured) before TS4 may end
+    SETTLE_TICKS = 50
 
     def enter(self, hand: HandPose | None) -> None:
         c = self.ctl
@@ -428,12 +431,14 @@ class GaitWalk(Strategy):
         M = c.kin.placement(c.frames.base)
         self.map.anchor(hand, M.translation, M.rotation, M.rotation)
         self.hand = hand
-        self.command: JointCommand | None = None
+        self.settled = 0
+        self._failures = 0
 
     @property
     def busy(self) -> bool:
-        s = self.ctl.walker.scheduler
-        return not (s.gait is Gait.stand and not s.in_transition)
+        # Done only once the gait is back to stand AND every foot is down, planned and
+        # measured, for SETTLE_TICKS: the next strategy locks the feet where they are.
+        return self.settled < self.SETTLE_TICKS
 
     def update(self, hand: HandPose | None) -> None:
         c = self.ctl
@@ -454,12 +459,25 @@ class GaitWalk(Strategy):
         if m is not None:
             state = WalkerState(m.base_pos, m.base_quat, m.base_lin_vel, m.base_ang_vel)
             q_joints = m.q
-        else:
-            state = WalkerState(w.q[:3].copy(), w.q[3:7].copy(), np.zeros(3), np.zeros(3))
+        else:  # IK only: the IK's own base velocity stands in for a measurement
+            lin, ang = w.ik_base_velocity()
+            state = WalkerState(w.q[:3].copy(), w.q[3:7].copy(), lin, ang)
             q_joints = c.frames.joints_of(w.q)
         self.command = w.step(c.t, state, q_joints, VelocityCommand(float(v[0]), float(v[1]), wz, gait))
         c.q = w.q.copy()
         c.velocity_command = np.array([v[0], v[1], wz])
+        ref = w.reference
+        assert ref is not None
+        # The controller's stance follows the gait: TS0's gravity feed-forward after an
+        # e-stop mid-walk must not load a foot that is in the air.
+        c.stance = tuple(k for k, down in zip(c.all_feet, ref.c_ref, strict=True) if down)
+        if w.qp_failures > self._failures:
+            c.qp_failures += w.qp_failures - self._failures
+            c.last_error = "walker QP infeasible (holding the last set-point)"
+            self._failures = w.qp_failures
+        s = w.scheduler
+        down = s.gait is Gait.stand and not s.in_transition and all(c.foot_in_contact(k) for k in c.all_feet)
+        self.settled = self.settled + 1 if self.finishing and down else 0
 
     def joint_command(self) -> JointCommand | None:
         return self.command
