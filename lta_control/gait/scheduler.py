@@ -383,16 +383,6 @@ class GaitScheduler:
             return None
         return TransitionRecord(self._from_label, self._target, self._t_start, None)
 
-    def set_hold(self, leg: int, p_world: tuple[float, float, float] | np.ndarray) -> None:
-        """Where stance foot ``leg`` (FOOT_ORDER index) really is, world m.
-
-        The scheduler holds a landed foot at its foothold target; a controller whose
-        foot landed elsewhere reports it here, so the next swing starts from the real
-        foot and not with a step of the touchdown error.
-        """
-        h = self._hold[leg]
-        h[0], h[1], h[2] = float(p_world[0]), float(p_world[1]), float(p_world[2])
-
     # ------------------------------------------------------------ transitions
     def _begin(self, new: Gait, omega: float, t: float) -> None:
         cfg = self.config

@@ -33,7 +33,11 @@ The k_v correction is clipped to ±0.15 m/s: unbounded, a body lagging in a gait
 transition made it double the demand and the robot surged to 2.6 m/s at a 1.2 m/s
 command (bench/gait_transitions.py, 1 m/s² ramps). Feet commanded 1-2 cm
 into the ground at touchdown (to land a lagging swing foot on time) made it worse
-(max roll 0.23-0.47 rad, one fall), so footholds stay on the ground plane.
+(max roll 0.23-0.47 rad, one fall), so footholds stay on the ground plane. The BGS
+starts each swing from its own touchdown target, not from this walker's hold; feeding
+the hold back (so the swing starts at the real foot) looked right but measured worse
+(bench/gait_transitions.py, 0.4 m/s²: bio 90 % → 30 % success, fixed trot at 1 m/s²
+100 % → 70 %), so it is not done.
 """
 
 from __future__ import annotations
@@ -262,7 +266,6 @@ class KinematicWalker:
                         feet = self.measured_feet(state, q_joints) if a >= 1.0 else self.ik_feet()
                     self.hold[i] = feet[i]
                     self.hold[i, 2] = min(feet[i, 2], self.scheduler.config.ground_z)
-                    self.scheduler.set_hold(i, self.hold[i])
                     self._swinging[i] = False
                     task.set_weights(self._w_stance)
                 task.set_target(self.hold[i], self._eye, self._zero6)
