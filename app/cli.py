@@ -64,6 +64,11 @@ def _print_summary(report: dict) -> None:
     print(json.dumps(brief, indent=2, default=float))
 
 
+def _write_report(path: Path, report: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(report, indent=2, default=float))
+
+
 def cmd_replay(args: argparse.Namespace) -> int:
     from app.replay import ReplayConfig, ReplayError, run_replay
     from mocap_adapters.bvh import BvhError
@@ -87,8 +92,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
         print(f"lta-console replay: {exc}", file=sys.stderr)
         return 2
     if args.report:
-        args.report.parent.mkdir(parents=True, exist_ok=True)
-        args.report.write_text(json.dumps(report, indent=2, default=float))
+        _write_report(args.report, report)
     _print_summary(report)
     return 0
 
@@ -141,8 +145,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         print(f"lta-console walk: {exc}", file=sys.stderr)
         return 2
     if args.report:
-        args.report.parent.mkdir(parents=True, exist_ok=True)
-        args.report.write_text(json.dumps(report, indent=2, default=float))
+        _write_report(args.report, report)
     print(json.dumps(report, indent=2, default=float))
     return 0
 
