@@ -9,6 +9,7 @@ origin: the simulation starts at the IK's home configuration).
 from __future__ import annotations
 
 import csv
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
@@ -52,14 +53,17 @@ def _stats(values: list[float]) -> dict[str, float]:
 
 @dataclass
 class SimFrames:
-    """World poses of the simulated robot's frames at one tick."""
+    """World poses of the simulated robot's frames at one tick (m, rad).
+
+    feet: (4, 3) sphere centres in FOOT_ORDER; feet_rot: (4, 3, 3) world <- foot (shank).
+    """
 
     ee: np.ndarray
     base_pos: np.ndarray
     base_rpy: np.ndarray
-    feet: dict[str, np.ndarray]
+    feet: np.ndarray
     com: np.ndarray
-    feet_rot: dict[str, np.ndarray]  # world <- foot (shank) frame
+    feet_rot: np.ndarray
 
 
 class SimKinematics:
@@ -70,6 +74,10 @@ class SimKinematics:
         self.model = ctl.kin.model
         self.data = self.model.createData()
         self.q = pin.neutral(self.model)
+        f = ctl.frames
+        self._ee, self._base = f.ee, f.base
+        self._feet = [f.feet[k] for k in FOOT_ORDER]
+        self._iq = f.iq
 
     def arm_manipulability(self) -> float:
         """sqrt(det(J Jᵀ)) of the EE over the arm joints at the last :meth:`frames` configuration."""
@@ -81,20 +89,21 @@ class SimKinematics:
 
     def frames(self, q_desc: np.ndarray) -> SimFrames:
         """q_desc = [base xyz, quat xyzw, joints in desc.joints order]."""
-        q = self.q
+        q, model, data = self.q, self.model, self.data
         q[:7] = q_desc[:7]
-        q[self.ctl.frames.iq] = q_desc[7:]
-        pin.framesForwardKinematics(self.model, self.data, q)
-        com = pin.centerOfMass(self.model, self.data, q, False)
-        f = self.ctl.frames
-        Rb = self.data.oMf[f.base].rotation
+        q[self._iq] = q_desc[7:]
+        com = pin.centerOfMass(model, data, q, False).copy()  # runs the forward kinematics
+        # Only the six frames the report needs (the model has ~80).
+        ee = pin.updateFramePlacement(model, data, self._ee).translation.copy()
+        base = pin.updateFramePlacement(model, data, self._base)
+        feet = [pin.updateFramePlacement(model, data, fid) for fid in self._feet]
         return SimFrames(
-            ee=self.data.oMf[f.ee].translation.copy(),
-            base_pos=self.data.oMf[f.base].translation.copy(),
-            base_rpy=pin.rpy.matrixToRpy(Rb),
-            feet={k: self.data.oMf[f.feet[k]].translation.copy() for k in FOOT_ORDER},
-            com=np.array(com),
-            feet_rot={k: self.data.oMf[f.feet[k]].rotation.copy() for k in FOOT_ORDER},
+            ee=ee,
+            base_pos=base.translation.copy(),
+            base_rpy=pin.rpy.matrixToRpy(base.rotation),
+            feet=np.array([M.translation for M in feet]),
+            com=com,
+            feet_rot=np.array([M.rotation for M in feet]),
         )
 
 
@@ -109,6 +118,16 @@ def sphere_slip(dp: np.ndarray, R0: np.ndarray, R1: np.ndarray, radius: float) -
     """
     th = pin.log3(R1 @ R0.T)
     return dp - radius * np.array([th[1], -th[0], 0.0])
+
+
+def _slip_sq(dp: np.ndarray, R0: np.ndarray, R1: np.ndarray, radius: float) -> float:
+    """Largest squared norm of :func:`sphere_slip` over k feet: dp (k, 3), R0/R1 (k, 3, 3)."""
+    worst = 0.0
+    for (dx, dy, dz), a, b in zip(dp.tolist(), R0, R1, strict=True):
+        tx, ty, _ = pin.log3(b @ a.T).tolist()
+        sx, sy = dx - radius * ty, dy + radius * tx
+        worst = max(worst, sx * sx + sy * sy + dz * dz)
+    return worst
 
 
 @dataclass
@@ -138,8 +157,6 @@ class ReplayMetrics:
     halted_ee_by_strategy: dict[str, float] = field(default_factory=dict)
     com_margin_min: float = float("inf")
     min_manipulability: float = float("inf")
-    _foot_latch: dict[str, tuple[float, tuple[np.ndarray, np.ndarray] | None]] = field(default_factory=dict)
-    _ee_latch: tuple[float, np.ndarray | None] | None = None
     _strategy: str = ""
 
     def __post_init__(self) -> None:
@@ -147,6 +164,15 @@ class ReplayMetrics:
         self._writer = csv.writer(self.trace) if self.trace is not None else None
         if self._writer is not None:
             self._writer.writerow(TRACE_COLUMNS)
+        # Stance-foot latches, per foot in FOOT_ORDER: time it became locked (NaN: not
+        # locked), and the latched centre and shank orientation once SETTLE_S has passed.
+        # Python lists: four feet, every tick; numpy only for the batched geometry.
+        self._foot_t0: list[float | None] = [None] * 4
+        self._foot_latched = [False] * 4
+        self._foot_p0 = np.zeros((4, 3))
+        self._foot_R0 = np.zeros((4, 3, 3))
+        self._stance_masks: dict[tuple[str, ...], np.ndarray] = {}
+        self._ee_latch: tuple[float, np.ndarray | None] | None = None
 
     def update(self, t: float, q_desc: np.ndarray, dq_joints: np.ndarray, period_s: float) -> SimFrames:
         ctl = self.ctl
@@ -155,11 +181,12 @@ class ReplayMetrics:
         name = ctl.strategy_name
         if name != self._strategy:  # re-latch locked frames on every strategy entry
             self._strategy = name
-            self._foot_latch.clear()
+            self._foot_t0 = [None] * 4
+            self._foot_latched = [False] * 4
             self._ee_latch = None
         # falls: base below half its home height or tipped past 60 degrees
         if not self.fell and (
-            fr.base_pos[2] < 0.5 * self.home_height or np.max(np.abs(fr.base_rpy[:2])) > 1.05
+            fr.base_pos[2] < 0.5 * self.home_height or max(abs(fr.base_rpy[0]), abs(fr.base_rpy[1])) > 1.05
         ):
             self.fell, self.fell_at = True, t
         qj = q_desc[7:]
@@ -171,53 +198,68 @@ class ReplayMetrics:
         if ctl.tick_us > period_s * 1e6:
             self.deadline_misses += 1
         if name.startswith("TS1") and "ee" in ctl.targets and not ctl.strategy.finishing:
-            self.ee_err.append(float(np.linalg.norm(ctl.targets["ee"][0] - fr.ee)) * 1e3)
+            e = ctl.targets["ee"][0] - fr.ee
+            self.ee_err.append(math.sqrt(float(e @ e)) * 1e3)
         if ctl.wbc and name != "TS0":
             self._drift(t, name, fr)
-        if name.startswith("TS3") and ctl.wbc:
-            pts = np.array([fr.feet[k][:2] for k in ctl.stance])
-            if len(pts) >= 3:
-                self.com_margin_min = min(self.com_margin_min, signed_margin(fr.com[:2], pts) * 1e3)
+        if name.startswith("TS3") and ctl.wbc and len(ctl.stance) >= 3:
+            pts = fr.feet[self._stance_mask(ctl.stance), :2]
+            self.com_margin_min = min(self.com_margin_min, signed_margin(fr.com[:2], pts) * 1e3)
         if name.startswith("TS1"):
             self.min_manipulability = min(self.min_manipulability, self.kin.arm_manipulability())
         if self._writer is not None:
             self._writer.writerow(
                 [f"{t:.4f}", name]
                 + [f"{v:.5f}" for v in (*fr.ee, *fr.base_pos, *fr.base_rpy)]
-                + [f"{v:.5f}" for k in FOOT_ORDER for v in fr.feet[k]]
+                + [f"{v:.5f}" for v in fr.feet.ravel()]
                 + [f"{v:.5f}" for v in fr.com]
             )
         return fr
 
+    def _stance_mask(self, stance: tuple[str, ...]) -> np.ndarray:
+        mask = self._stance_masks.get(stance)
+        if mask is None:
+            mask = self._stance_masks[stance] = np.array([k in stance for k in FOOT_ORDER])
+        return mask
+
     def _drift(self, t: float, name: str, fr: SimFrames) -> None:
         ctl = self.ctl
-        for k in list(self._foot_latch):
-            if k not in ctl.stance:
-                del self._foot_latch[k]
-        r = ctl.desc.foot_radius
-        for k in ctl.stance:
-            t0, latch = self._foot_latch.setdefault(k, (t, None))
-            if latch is None:
-                if t - t0 >= SETTLE_S:
-                    self._foot_latch[k] = (t0, (fr.feet[k].copy(), fr.feet_rot[k].copy()))
-                continue
-            p0, R0 = latch
-            dp = fr.feet[k] - p0
-            d = float(np.linalg.norm(dp)) * 1e3
-            self.stance_drift_max = max(self.stance_drift_max, d)
-            self.stance_drift_by_strategy[name] = max(self.stance_drift_by_strategy.get(name, 0.0), d)
-            sl = float(np.linalg.norm(sphere_slip(dp, R0, fr.feet_rot[k], r))) * 1e3
-            self.stance_slip_max = max(self.stance_slip_max, sl)
-            self.stance_slip_by_strategy[name] = max(self.stance_slip_by_strategy.get(name, 0.0), sl)
+        stance = ctl.stance
+        t0, latched = self._foot_t0, self._foot_latched
+        live: list[int] = []
+        for i, k in enumerate(FOOT_ORDER):
+            if k not in stance:
+                t0[i], latched[i] = None, False
+            elif t0[i] is None:
+                t0[i] = t
+            elif latched[i]:
+                live.append(i)
+            elif t - t0[i] >= SETTLE_S:  # latch now; measured from the next tick
+                self._foot_p0[i] = fr.feet[i]
+                self._foot_R0[i] = fr.feet_rot[i]
+                latched[i] = True
+        if live:
+            dp = fr.feet[live] - self._foot_p0[live]
+            d = math.sqrt(float(np.max(np.einsum("ij,ij->i", dp, dp)))) * 1e3
+            sl = math.sqrt(_slip_sq(dp, self._foot_R0[live], fr.feet_rot[live], ctl.desc.foot_radius)) * 1e3
+            if d > self.stance_drift_max:
+                self.stance_drift_max = d
+            if d > self.stance_drift_by_strategy.get(name, 0.0):
+                self.stance_drift_by_strategy[name] = d
+            if sl > self.stance_slip_max:
+                self.stance_slip_max = sl
+            if sl > self.stance_slip_by_strategy.get(name, 0.0):
+                self.stance_slip_by_strategy[name] = sl
         if "halt:ee" in ctl.ik.constraints:
             if self._ee_latch is None:
                 self._ee_latch = (t, None)
-            t0, p0 = self._ee_latch
+            t_ee, p0 = self._ee_latch
             if p0 is None:
-                if t - t0 >= SETTLE_S:
-                    self._ee_latch = (t0, fr.ee.copy())
+                if t - t_ee >= SETTLE_S:
+                    self._ee_latch = (t_ee, fr.ee.copy())
             else:
-                d = float(np.linalg.norm(fr.ee - p0)) * 1e3
+                e = fr.ee - p0
+                d = math.sqrt(float(e @ e)) * 1e3
                 self.halted_ee_drift_max = max(self.halted_ee_drift_max, d)
                 self.halted_ee_by_strategy[name] = max(self.halted_ee_by_strategy.get(name, 0.0), d)
         else:

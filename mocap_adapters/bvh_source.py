@@ -29,10 +29,12 @@ unsigned: hyper-extension counts as flexion, and constant abduction offsets
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
 from lta_control.teleop.operator_frame import HandPose, OperatorFrame
@@ -54,44 +56,22 @@ def rotation_angle(R: np.ndarray) -> np.ndarray:
     return np.arctan2(np.linalg.norm(axial, axis=-1) / 2.0, cos)
 
 
-def _quat_from_matrix(R: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) -> (N, 4) unit quaternions (x, y, z, w), sign-continuous along N; NaN stays NaN."""
-    q = np.full((R.shape[0], 4), np.nan)
+def _orthonormal(R: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) rotations re-orthonormalised (BVH channels carry a few decimals); NaN stays NaN."""
+    out = np.full_like(R, np.nan)
     ok = np.all(np.isfinite(R), axis=(1, 2))
     if np.any(ok):
-        q[ok] = Rotation.from_matrix(R[ok]).as_quat()
-        prev = None
-        for k in np.flatnonzero(ok):  # make consecutive valid quaternions agree in sign
-            if prev is not None and np.dot(q[k], q[prev]) < 0.0:
-                q[k] = -q[k]
-            prev = k
-    return q
+        out[ok] = Rotation.from_matrix(R[ok]).as_matrix()
+    return out
 
 
-def _matrix_from_quat(q: np.ndarray) -> np.ndarray:
-    x, y, z, w = q / np.linalg.norm(q)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-def _slerp(qa: np.ndarray, qb: np.ndarray, w: float) -> np.ndarray:
-    """Rotation matrix of the slerp from quaternion ``qa`` (w=0) to ``qb`` (w=1)."""
+def _interpolate(Ra: np.ndarray, Rb: np.ndarray, w: float) -> np.ndarray:
+    """Rotation at fraction ``w`` in [0, 1] of the geodesic from ``Ra`` to ``Rb`` (= slerp)."""
     if w <= 0.0:
-        return _matrix_from_quat(qa)
+        return Ra.copy()
     if w >= 1.0:
-        return _matrix_from_quat(qb)
-    d = float(np.dot(qa, qb))
-    if d < 0.0:
-        qb, d = -qb, -d
-    if d > 1.0 - 1e-10:  # (nearly) equal: normalised lerp is exact
-        return _matrix_from_quat((1.0 - w) * qa + w * qb)
-    th = np.arccos(d)
-    return _matrix_from_quat((np.sin((1.0 - w) * th) * qa + np.sin(w * th) * qb) / np.sin(th))
+        return Rb.copy()
+    return Ra @ pin.exp3(w * pin.log3(Ra.T @ Rb))
 
 
 def _mirror_hand(h: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray] | None:
@@ -153,13 +133,49 @@ class BvhReplaySource:
             hands = {"right": _mirror_hand(hands["left"]), "left": _mirror_hand(hands["right"])}
             flex = {"right": flex["left"], "left": flex["right"]}
             head = None if head is None else _M @ head @ _M
-        self._hands = {s: None if h is None else (h[0], _quat_from_matrix(h[1])) for s, h in hands.items()}
-        self._head = None if head is None else _quat_from_matrix(head)
-        self._flex = flex
-        stored = [self._head, *flex.values()] + [a for h in self._hands.values() if h is not None for a in h]
-        for arr in stored:
-            if arr is not None:
-                arr.setflags(write=False)
+        # Packed for sampling every 2 ms controller tick (~15 µs a sample): positions
+        # and flexion side by side in one (N, L) array, lerped in one operation;
+        # rotations as matrices, interpolated on the geodesic R_a exp(w log(R_aᵀ R_b))
+        # (= slerp), with log(R_kᵀ R_k+1) precomputed for consecutive frames.
+        self._lin_slices: dict[str, slice | None] = {}
+        cols: list[np.ndarray] = []
+        width = 0
+        for key, arr in (
+            ("right_pos", hands["right"][0] if hands["right"] else None),
+            ("left_pos", hands["left"][0] if hands["left"] else None),
+            ("right_flex", flex["right"]),
+            ("left_flex", flex["left"]),
+        ):
+            if arr is None:
+                self._lin_slices[key] = None
+                continue
+            self._lin_slices[key] = slice(width, width + arr.shape[1])
+            width += arr.shape[1]
+            cols.append(arr)
+        self._lin = np.concatenate(cols, axis=1) if cols else np.zeros((n, 0))
+        rots = {"right": hands["right"][1] if hands["right"] else None}
+        rots["left"] = hands["left"][1] if hands["left"] else None
+        rots["head"] = head
+        self._rot_index = {}
+        mats = []
+        for key, R in rots.items():
+            if R is not None:
+                self._rot_index[key] = len(mats)
+                mats.append(_orthonormal(R))
+        self._rot = np.stack(mats, axis=1) if mats else np.zeros((n, 0, 3, 3))
+        rel = np.swapaxes(self._rot[:-1], -1, -2) @ self._rot[1:]  # (N-1, K, 3, 3)
+        self._omega = np.full(rel.shape[:-1], np.nan)
+        ok = np.all(np.isfinite(rel), axis=(-1, -2))
+        if np.any(ok):
+            self._omega[ok] = Rotation.from_matrix(rel[ok]).as_rotvec()
+        for arr in (self._lin, self._rot, self._omega):
+            arr.setflags(write=False)
+        # Python lists: scalar look-ups in the per-tick path without numpy scalars.
+        self._n = n
+        self._duration = (n - 1) * self.frame_time
+        self._valid_list = [bool(v) for v in self.valid]
+        self._prev_list = [int(v) for v in self._prev_valid]
+        self._next_list = [int(v) for v in self._next_valid]
 
     def _flexion(self, side: Side) -> np.ndarray | None:
         digits = self.skeleton.digits(side)
@@ -204,47 +220,50 @@ class BvhReplaySource:
         between the nearest valid frames around ``t``. ``valid`` is False when
         ``t`` falls on an invalid frame or between a frame and an invalid neighbour.
         """
-        if not np.isfinite(t):
+        t = float(t)
+        if not math.isfinite(t):
             raise ValueError(f"t must be a finite number of seconds, got {t!r}")
-        t = min(max(float(t), 0.0), self.duration)
+        t = min(max(t, 0.0), self._duration)
         f = t / self.frame_time
         if abs(f - round(f)) < 1e-6:
             f = float(round(f))
         return self._sample(f, t)
 
     def _sample(self, f: float, t: float) -> OperatorFrame:
-        n = self.frames
-        i0 = min(int(np.floor(f)), n - 1)
+        n = self._n
+        i0 = min(math.floor(f), n - 1)
         a = f - i0
         i1 = min(i0 + 1, n - 1) if a > 0.0 else i0
-        valid = bool(self.valid[i0] and self.valid[i1])
-        fa, fb = int(self._prev_valid[i0]), int(self._next_valid[i1])
+        valid = self._valid_list[i0] and self._valid_list[i1]
+        fa, fb = self._prev_list[i0], self._next_list[i1]
         if fa < 0:
             fa = fb
         if fb >= n:
             fb = fa
         w = 0.0 if fa == fb else min(max((f - fa) / (fb - fa), 0.0), 1.0)
 
+        x = self._lin[fa].copy() if w == 0.0 else self._lin[fa] + w * (self._lin[fb] - self._lin[fa])
+        if w == 0.0:
+            rot = list(self._rot[fa].copy())
+        elif fb == fa + 1:
+            rot = [Ra @ pin.exp3(w * om) for Ra, om in zip(self._rot[fa], self._omega[fa], strict=True)]
+        else:  # across a gap of invalid frames
+            rot = [_interpolate(Ra, Rb, w) for Ra, Rb in zip(self._rot[fa], self._rot[fb], strict=True)]
+        sl, ri = self._lin_slices, self._rot_index
+
         def hand(side: Side) -> HandPose | None:
-            h = self._hands[side]
-            if h is None:
+            ps, k = sl[f"{side}_pos"], ri.get(side)
+            if ps is None or k is None:
                 return None
-            p = h[0][fa].copy() if w == 0.0 else (1.0 - w) * h[0][fa] + w * h[0][fb]
-            return HandPose(position=p, rotation=_slerp(h[1][fa], h[1][fb], w))
+            return HandPose(position=x[ps], rotation=rot[k])
 
-        def flex(side: Side) -> np.ndarray | None:
-            x = self._flex[side]
-            if x is None:
-                return None
-            return x[fa].copy() if w == 0.0 else (1.0 - w) * x[fa] + w * x[fb]
-
-        head = None if self._head is None else _slerp(self._head[fa], self._head[fb], w)
+        rf, lf, kh = sl["right_flex"], sl["left_flex"], ri.get("head")
         return OperatorFrame(
             t=t,
             right_hand=hand("right"),
             left_hand=hand("left"),
-            head_rotation=head,
-            right_flexion=flex("right"),
-            left_flexion=flex("left"),
+            head_rotation=None if kh is None else rot[kh],
+            right_flexion=None if rf is None else x[rf],
+            left_flexion=None if lf is None else x[lf],
             valid=valid,
         )

@@ -2,9 +2,20 @@
 
 The controller's :class:`~lta_control.types.JointCommand` is held for the
 controller period and the PD law runs every physics step (1 kHz):
-``τ = kp (q_d + q̇_d·τ_k - q) + kd (q̇_d - q̇) + τ_ff``, clipped to the effort limit,
-where τ_k is the time since the command arrived (the set-point is extrapolated
-along its velocity rather than held as a staircase).
+``τ = kp (q_d + q̇_d·Δ - q) + kd (q̇_d - q̇) + τ_ff``, clipped to the effort limit.
+The set-point is advanced along its velocity to the middle of the period
+(Δ = period / 2) rather than held as a staircase.
+
+The law runs *inside* MuJoCo: the MJCF's ``motor`` actuators are turned into
+affine servos at load (gain kp on ctrl = q_d + q̇_d·Δ, bias
+``kd q̇_d + τ_ff - kp q - kd q̇``, force range ±effort), so one
+``mj_step(nstep)`` call runs the whole period in C. Done in Python per physics
+step it cost ~55 µs per 2 ms tick, a fifth of the replay's budget (issue 2,
+real-time factor). Two consequences, both small: the extrapolated set-point is
+the mid-period one for both 1 ms steps (within ±kp q̇_d·0.5 ms of the per-step
+value: 0.15 N m at 1 rad/s on a B1 leg), and the ``implicitfast`` integrator
+treats the kd term implicitly, as it does joint damping (more stable than the
+explicit 1 kHz loop of the real drive, never less).
 
 Joints and actuators are mapped by name; MuJoCo quaternions are w-x-y-z,
 pinocchio's x-y-z-w (converted here, nowhere else).
@@ -45,6 +56,16 @@ class MujocoSim:
                 f"{[n for n, a in zip(names, self._act, strict=True) if a < 0]}"
             )
         self._effort = np.array([j.effort for j in desc.joints])
+        # motor -> affine PD servo (see module docstring); gains are written per command.
+        a = self._act
+        m.actuator_gaintype[a] = mujoco.mjtGain.mjGAIN_FIXED
+        m.actuator_biastype[a] = mujoco.mjtBias.mjBIAS_AFFINE
+        m.actuator_gainprm[a, :] = 0.0
+        m.actuator_biasprm[a, :] = 0.0
+        m.actuator_ctrllimited[a] = 0
+        m.actuator_forcelimited[a] = 1
+        m.actuator_forcerange[a, 0] = -self._effort
+        m.actuator_forcerange[a, 1] = self._effort
         touch = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"{k}_touch") for k in FOOT_ORDER]
         self._touch_adr = np.array([m.sensor_adr[i] for i in touch])
         self.contact_threshold = contact_threshold_n
@@ -73,16 +94,15 @@ class MujocoSim:
 
     def apply(self, cmd: JointCommand, duration: float) -> None:
         """Run the PD loop on ``cmd`` for ``duration`` seconds of physics."""
-        d, m = self.data, self.model
+        d, m, a = self.data, self.model, self._act
         steps = max(1, round(duration / self.dt))
-        for k in range(steps):
-            q = d.qpos[self._jq]
-            dq = d.qvel[self._jv]
-            tau = cmd.kp * (cmd.q + cmd.dq * (k * self.dt) - q) + cmd.kd * (cmd.dq - dq) + cmd.tau_ff
-            np.clip(tau, -self._effort, self._effort, out=tau)
-            d.ctrl[self._act] = tau
-            mujoco.mj_step(m, d)
-        self.tau = tau
+        m.actuator_gainprm[a, 0] = cmd.kp
+        m.actuator_biasprm[a, 1] = -cmd.kp
+        m.actuator_biasprm[a, 2] = -cmd.kd
+        m.actuator_biasprm[a, 0] = cmd.kd * cmd.dq + cmd.tau_ff
+        d.ctrl[a] = cmd.q + cmd.dq * (0.5 * steps * self.dt)
+        mujoco.mj_step(m, d, steps)
+        self.tau = d.actuator_force[a].copy()  # last step's clipped torque, N m
 
     def state(self) -> MeasuredState:
         d = self.data

@@ -5,6 +5,7 @@ Each constraint yields rows ``(C, lower, upper)`` on q̇; equality when lower ==
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 
 import numpy as np
@@ -175,35 +176,49 @@ def convex_hull_xy(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
-def _ccw_polygon(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex polygon of a few support points.
+def _ccw_polygon(points: np.ndarray) -> list[tuple[float, float]]:
+    """Counter-clockwise convex polygon of a few support points, as (x, y) tuples.
 
-    Feet form a convex polygon in practice: sort by angle about the centroid
-    (vectorised, ~5 µs; this runs every tick) and fall back to a full convex hull
-    only if that ordering is not convex.
+    Feet form a convex polygon in practice: sort by angle about the centroid and
+    fall back to a full convex hull only if that ordering is not convex. Plain
+    Python floats: this runs every tick on 3-4 points, where each numpy call's
+    overhead costs more than the arithmetic (~5 µs here against ~30 vectorised).
     """
-    c = points.mean(axis=0)
-    order = np.argsort(np.arctan2(points[:, 1] - c[1], points[:, 0] - c[0]))
-    poly = points[order]
-    e = np.roll(poly, -1, axis=0) - poly
-    cross = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
-    return poly if np.all(cross > 0.0) else convex_hull_xy(points)
+    pts = [(float(x), float(y)) for x, y in np.asarray(points, dtype=float)[:, :2].tolist()]
+    k = len(pts)
+    cx = sum(p[0] for p in pts) / k
+    cy = sum(p[1] for p in pts) / k
+    poly = sorted(pts, key=lambda p: math.atan2(p[1] - cy, p[0] - cx))
+    for i in range(k):
+        (ax, ay), (bx, by), (qx, qy) = poly[i], poly[(i + 1) % k], poly[(i + 2) % k]
+        if (bx - ax) * (qy - by) - (by - ay) * (qx - bx) <= 0.0:
+            return [(float(x), float(y)) for x, y in convex_hull_xy(np.array(pts)).tolist()]
+    return poly
+
+
+def _edges(vertices_xy: np.ndarray, margin: float) -> list[tuple[float, float, float]]:
+    """(n_x, n_y, d) per edge of the CCW polygon: outward unit normal and offset, n·p ≤ d inside."""
+    hull = _ccw_polygon(vertices_xy)
+    out = []
+    for i, (ax, ay) in enumerate(hull):
+        bx, by = hull[(i + 1) % len(hull)]
+        nx, ny = by - ay, ax - bx  # outward for a CCW hull
+        norm = math.hypot(nx, ny)
+        nx, ny = nx / norm, ny / norm
+        out.append((nx, ny, nx * ax + ny * ay - margin))
+    return out
 
 
 def support_halfplanes(vertices_xy: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
     """Outward unit normals N (k, 2) and offsets d (k,) with ``N p ≤ d`` inside, shrunk by margin."""
-    hull = _ccw_polygon(np.asarray(vertices_xy, dtype=float)[:, :2])
-    edges = np.roll(hull, -1, axis=0) - hull
-    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)  # outward for a CCW hull
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    offsets = np.einsum("ij,ij->i", normals, hull) - margin
-    return normals, offsets
+    e = np.array(_edges(vertices_xy, margin))
+    return e[:, :2].copy(), e[:, 2].copy()
 
 
 def signed_margin(point_xy: np.ndarray, vertices_xy: np.ndarray) -> float:
     """Signed distance (m) of a point inside a convex polygon: > 0 inside, < 0 outside."""
-    normals, offsets = support_halfplanes(vertices_xy, 0.0)
-    return float(np.min(offsets - normals @ np.asarray(point_xy)[:2]))
+    px, py = float(point_xy[0]), float(point_xy[1])
+    return min(d - nx * px - ny * py for nx, ny, d in _edges(vertices_xy, 0.0))
 
 
 def shift_target(point_xy: np.ndarray, vertices_xy: np.ndarray, margin: float) -> np.ndarray:
