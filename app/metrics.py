@@ -18,8 +18,10 @@ import numpy as np
 import pinocchio as pin
 
 from lta_control.teleop.controller import TeleopController
+from lta_control.teleop.robot_frames import RobotFrames
 from lta_control.wbc.constraints import signed_margin
-from robots.description import FOOT_ORDER
+from lta_control.wbc.kinematics import KinematicModel
+from robots.description import FOOT_ORDER, RobotDescription
 
 TRACE_COLUMNS = (
     [
@@ -67,23 +69,23 @@ class SimFrames:
 
 
 class SimKinematics:
-    """Forward kinematics of the simulated state with the controller's pinocchio model."""
+    """Forward kinematics of the simulated state with the robot's pinocchio model (own data)."""
 
-    def __init__(self, ctl: TeleopController) -> None:
-        self.ctl = ctl
-        self.model = ctl.kin.model
+    def __init__(self, desc: RobotDescription) -> None:
+        kin = KinematicModel(desc.urdf_xml)
+        f = RobotFrames(desc, kin)
+        self.model = kin.model
         self.data = self.model.createData()
         self.q = pin.neutral(self.model)
-        f = ctl.frames
         self._ee, self._base = f.ee, f.base
         self._feet = [f.feet[k] for k in FOOT_ORDER]
         self._iq = f.iq
+        self._arm_iv = f.arm_iv
 
     def arm_manipulability(self) -> float:
         """sqrt(det(J Jᵀ)) of the EE over the arm joints at the last :meth:`frames` configuration."""
-        f = self.ctl.frames
-        J = pin.computeFrameJacobian(self.model, self.data, self.q, f.ee, pin.LOCAL_WORLD_ALIGNED)[
-            :, f.arm_iv
+        J = pin.computeFrameJacobian(self.model, self.data, self.q, self._ee, pin.LOCAL_WORLD_ALIGNED)[
+            :, self._arm_iv
         ]
         return float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0)))
 
@@ -130,15 +132,43 @@ def _slip_sq(dp: np.ndarray, R0: np.ndarray, R1: np.ndarray, radius: float) -> f
     return worst
 
 
+@dataclass(frozen=True)
+class TickInfo:
+    """What the report needs from the controller at one tick (plain data: it crosses processes).
+
+    strategy: active strategy name; finishing: it is running its exit phase.
+    ee_target: (3,) EE target (m, world) or None; stance: locked feet;
+    ee_halted: the EE is halted in the world (``halt:ee``); tick_us, qp_us: timings.
+    """
+
+    strategy: str
+    finishing: bool
+    ee_target: np.ndarray | None
+    stance: tuple[str, ...]
+    ee_halted: bool
+    tick_us: float
+    qp_us: float
+
+    @staticmethod
+    def of(ctl: TeleopController) -> TickInfo:
+        ee = ctl.targets.get("ee")
+        return TickInfo(
+            strategy=ctl.strategy_name,
+            finishing=ctl.strategy.finishing,
+            ee_target=None if ee is None else ee[0],
+            stance=ctl.stance,
+            ee_halted="halt:ee" in ctl.ik.constraints,
+            tick_us=ctl.tick_us,
+            qp_us=ctl.qp_solve_us,
+        )
+
+
 @dataclass
 class ReplayMetrics:
-    """Collects the report figures tick by tick."""
+    """Collects the report figures tick by tick (fed by :class:`TickInfo`, no controller access)."""
 
-    ctl: TeleopController
-    home_height: float
-    lower: np.ndarray
-    upper: np.ndarray
-    velocity: np.ndarray
+    desc: RobotDescription
+    wbc: bool
     trace: IO[str] | None = None
     ticks: int = 0
     fell: bool = False
@@ -160,11 +190,17 @@ class ReplayMetrics:
     _strategy: str = ""
 
     def __post_init__(self) -> None:
-        self.kin = SimKinematics(self.ctl)
+        desc = self.desc
+        self.kin = SimKinematics(desc)
+        self.home_height = desc.home_base_height
+        self.lower = np.array([j.lower for j in desc.joints])
+        self.upper = np.array([j.upper for j in desc.joints])
+        self.velocity = np.array([j.velocity for j in desc.joints])
+        self.foot_radius = desc.foot_radius
         self._writer = csv.writer(self.trace) if self.trace is not None else None
         if self._writer is not None:
             self._writer.writerow(TRACE_COLUMNS)
-        # Stance-foot latches, per foot in FOOT_ORDER: time it became locked (NaN: not
+        # Stance-foot latches, per foot in FOOT_ORDER: time it became locked (None: not
         # locked), and the latched centre and shank orientation once SETTLE_S has passed.
         # Python lists: four feet, every tick; numpy only for the batched geometry.
         self._foot_t0: list[float | None] = [None] * 4
@@ -174,11 +210,13 @@ class ReplayMetrics:
         self._stance_masks: dict[tuple[str, ...], np.ndarray] = {}
         self._ee_latch: tuple[float, np.ndarray | None] | None = None
 
-    def update(self, t: float, q_desc: np.ndarray, dq_joints: np.ndarray, period_s: float) -> SimFrames:
-        ctl = self.ctl
+    def update(
+        self, t: float, q_desc: np.ndarray, dq_joints: np.ndarray, period_s: float, info: TickInfo
+    ) -> SimFrames:
+        """One tick: simulated configuration q_desc = [base xyz, quat xyzw, joints in desc order]."""
         fr = self.kin.frames(q_desc)
         self.ticks += 1
-        name = ctl.strategy_name
+        name = info.strategy
         if name != self._strategy:  # re-latch locked frames on every strategy entry
             self._strategy = name
             self._foot_t0 = [None] * 4
@@ -192,18 +230,18 @@ class ReplayMetrics:
         qj = q_desc[7:]
         self.position_violations += int(np.count_nonzero((qj < self.lower) | (qj > self.upper)))
         self.velocity_violations += int(np.count_nonzero(np.abs(dq_joints) > self.velocity))
-        self.tick_us.append(ctl.tick_us)
-        if ctl.qp_solve_us > 0:
-            self.qp_us.append(ctl.qp_solve_us)
-        if ctl.tick_us > period_s * 1e6:
+        self.tick_us.append(info.tick_us)
+        if info.qp_us > 0:
+            self.qp_us.append(info.qp_us)
+        if info.tick_us > period_s * 1e6:
             self.deadline_misses += 1
-        if name.startswith("TS1") and "ee" in ctl.targets and not ctl.strategy.finishing:
-            e = ctl.targets["ee"][0] - fr.ee
+        if name.startswith("TS1") and info.ee_target is not None and not info.finishing:
+            e = info.ee_target - fr.ee
             self.ee_err.append(math.sqrt(float(e @ e)) * 1e3)
-        if ctl.wbc and name != "TS0":
-            self._drift(t, name, fr)
-        if name.startswith("TS3") and ctl.wbc and len(ctl.stance) >= 3:
-            pts = fr.feet[self._stance_mask(ctl.stance), :2]
+        if self.wbc and name != "TS0":
+            self._drift(t, name, fr, info)
+        if name.startswith("TS3") and self.wbc and len(info.stance) >= 3:
+            pts = fr.feet[self._stance_mask(info.stance), :2]
             self.com_margin_min = min(self.com_margin_min, signed_margin(fr.com[:2], pts) * 1e3)
         if name.startswith("TS1"):
             self.min_manipulability = min(self.min_manipulability, self.kin.arm_manipulability())
@@ -222,9 +260,8 @@ class ReplayMetrics:
             mask = self._stance_masks[stance] = np.array([k in stance for k in FOOT_ORDER])
         return mask
 
-    def _drift(self, t: float, name: str, fr: SimFrames) -> None:
-        ctl = self.ctl
-        stance = ctl.stance
+    def _drift(self, t: float, name: str, fr: SimFrames, info: TickInfo) -> None:
+        stance = info.stance
         t0, latched = self._foot_t0, self._foot_latched
         live: list[int] = []
         for i, k in enumerate(FOOT_ORDER):
@@ -241,7 +278,7 @@ class ReplayMetrics:
         if live:
             dp = fr.feet[live] - self._foot_p0[live]
             d = math.sqrt(float(np.max(np.einsum("ij,ij->i", dp, dp)))) * 1e3
-            sl = math.sqrt(_slip_sq(dp, self._foot_R0[live], fr.feet_rot[live], ctl.desc.foot_radius)) * 1e3
+            sl = math.sqrt(_slip_sq(dp, self._foot_R0[live], fr.feet_rot[live], self.foot_radius)) * 1e3
             if d > self.stance_drift_max:
                 self.stance_drift_max = d
             if d > self.stance_drift_by_strategy.get(name, 0.0):
@@ -250,7 +287,7 @@ class ReplayMetrics:
                 self.stance_slip_max = sl
             if sl > self.stance_slip_by_strategy.get(name, 0.0):
                 self.stance_slip_by_strategy[name] = sl
-        if "halt:ee" in ctl.ik.constraints:
+        if info.ee_halted:
             if self._ee_latch is None:
                 self._ee_latch = (t, None)
             t_ee, p0 = self._ee_latch

@@ -10,14 +10,14 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from app.backends.mujoco_sim import MujocoSim
-from app.metrics import ReplayMetrics, open_trace
+from app.metrics import TickInfo
+from app.metrics_worker import InlineMetrics, MetricsProcess, MetricsSetup
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.controller import TeleopController
 from lta_control.teleop.operator_frame import OperatorFrame
@@ -39,6 +39,8 @@ class ReplayConfig:
     controller: "wbc" (thesis IK-WBC) or "direct" (EE-only baseline, Fig. 3.5).
     mirror: the left hand is the control hand. tail_s: simulated time after the
     clip ends (the robot holds in TS0). duration_s: stop early (None = clip + tail).
+    metrics_process: compute the report metrics in a worker process beside the loop
+    (see app.metrics_worker); False computes them in this process.
     """
 
     clip: Path
@@ -50,6 +52,7 @@ class ReplayConfig:
     tail_s: float = 1.0
     duration_s: float | None = None
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
+    metrics_process: bool = True
 
 
 def _strategies(transitions: list[tuple[str, float]], t_end: float) -> list[dict]:
@@ -95,12 +98,14 @@ def run_replay(
     clip_s = source.duration / cfg.speed
     total = cfg.duration_s if cfg.duration_s is not None else clip_s + cfg.tail_s
     n_ticks = round(total / dt)
-    lower = np.array([j.lower for j in desc.joints])
-    upper = np.array([j.upper for j in desc.joints])
-    vel = np.array([j.velocity for j in desc.joints])
-    with open_trace(cfg.trace) if cfg.trace else nullcontext() as trace:
-        metrics = ReplayMetrics(ctl, desc.home_base_height, lower, upper, vel, trace=trace)
-        valid: list[bool] = []
+    setup = MetricsSetup(robot=desc.name, wbc=ctl.wbc, period_s=dt, trace=cfg.trace)
+    metrics: InlineMetrics | MetricsProcess
+    if cfg.metrics_process:
+        metrics = MetricsProcess(setup, nq=7 + len(desc.joints), nj=len(desc.joints))
+    else:
+        metrics = InlineMetrics(setup)
+    valid: list[bool] = []
+    try:
         wall0 = time.perf_counter()
         for i in range(n_ticks):
             t = i * dt
@@ -110,10 +115,15 @@ def run_replay(
                 valid.append(frame.valid)
             cmd = ctl.step(t, frame, sim.state())
             sim.apply(cmd, dt)
-            metrics.update(t + dt, sim.pin_configuration(), sim.joint_velocities(), dt)
+            metrics.record(t + dt, sim.pin_configuration(), sim.joint_velocities(), TickInfo.of(ctl))
             if observer is not None:
                 observer(t + dt, ctl, sim)
+        summary = metrics.finish()  # waits for the worker's last batch: inside the timed span
         wall = time.perf_counter() - wall0
+    except BaseException:
+        if isinstance(metrics, MetricsProcess):
+            metrics.close()
+        raise
     report = {
         "robot": desc.name,
         "clip": str(cfg.clip),
@@ -121,7 +131,7 @@ def run_replay(
         "speed": cfg.speed,
         "mirror": cfg.mirror,
         "sim_time_s": n_ticks * dt,
-        **metrics.summary(),
+        **summary,
         "strategies": _strategies(ctl.transitions, n_ticks * dt),
         "auto_steps": ctl.auto_steps,
         "qp_failures": ctl.qp_failures,

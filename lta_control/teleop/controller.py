@@ -354,8 +354,8 @@ class TeleopController:
                 self.last_error = str(exc)
                 dq = np.zeros(self.kin.nv)
             self.qp_solve_us = (time.perf_counter() - ts) * 1e6
-            com_task = next((tk for tk in self.ik.tasks.values() if isinstance(tk, ComTask)), None)
-            if com_task is not None:
+            com_task = self.ik.tasks.get("com")
+            if isinstance(com_task, ComTask):
                 self.com_residual = self.kin.J_com @ dq - com_task.desired_velocity
         else:
             self.qp_solve_us = 0.0
@@ -409,7 +409,8 @@ class TeleopController:
         q[self.frames.iq] = m.q
         model, data = self.kin.model, self._meas_data
         pin.framesForwardKinematics(model, data, q)
-        self.measured_feet = {k: data.oMf[fid].translation.copy() for k, fid in self.frames.feet.items()}
+        oMf = data.oMf
+        self.measured_feet = {k: oMf[fid].translation.copy() for k, fid in self.frames.feet.items()}
         self.measured_com = pin.centerOfMass(model, data, q, False).copy()
         if self.config.halt_feet_at_measured:
             # A halted foot is where the robot's foot really is: the lock follows the
@@ -503,8 +504,8 @@ class TeleopController:
         if self.frames.gripper_iq is None:
             return
         target = self.desc.gripper_closed if self.gripper_closed else self.desc.gripper_open
-        step = 2.0 * self.config.dt  # rad per tick (1 rad/s... 2 rad/s gripper speed)
-        self.gripper_q += float(np.clip(target - self.gripper_q, -step, step))
+        step = 2.0 * self.config.dt  # rad per tick (2 rad/s gripper speed)
+        self.gripper_q += min(max(target - self.gripper_q, -step), step)
         self.q[self.frames.gripper_iq] = self.gripper_q
 
     # -- read-outs ---------------------------------------------------------------------

@@ -20,6 +20,7 @@ is latched, so an object stays gripped in every other strategy.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -92,18 +93,29 @@ class DigitDecoder:
     state: np.ndarray = field(default_factory=lambda: np.zeros(5, dtype=np.int8))
 
     def __post_init__(self) -> None:
-        self._close = np.array([self.thumb_close_rad] + [self.close_rad] * 4)
-        self._open = np.array([self.thumb_open_rad] + [self.open_rad] * 4)
+        self._close = [self.thumb_close_rad] + [self.close_rad] * 4
+        self._open = [self.thumb_open_rad] + [self.open_rad] * 4
 
     def update(self, flexion: np.ndarray | None) -> Code | None:
         if flexion is None:
             return None
         f = np.asarray(flexion, dtype=float)
-        if f.shape != (5,) or not np.all(np.isfinite(f)):
+        if f.shape != (5,):
             return None
-        self.state[f > self._close] = 1
-        self.state[f < self._open] = 0
-        return tuple(int(x) for x in self.state)  # type: ignore[return-value]
+        values = f.tolist()
+        if not all(math.isfinite(x) for x in values):
+            return None
+        st = self.state
+        code = []
+        for i, x in enumerate(values):  # plain floats: 5 digits, every tick, both hands
+            s = int(st[i])
+            if x > self._close[i]:
+                s = 1
+            elif x < self._open[i]:
+                s = 0
+            code.append(s)
+        st[:] = code
+        return tuple(code)  # type: ignore[return-value]
 
 
 @dataclass

@@ -32,5 +32,5 @@ class InfeasibleQPError(WbcError):
     def check(x: np.ndarray, exitflag: int, active: list[str]) -> None:
         if exitflag < 1:
             raise InfeasibleQPError("whole-body QP infeasible", exitflag, active)
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x.sum()):  # one reduction: any NaN/inf makes the sum non-finite
             raise InfeasibleQPError("whole-body QP returned non-finite joint velocities", exitflag, active)

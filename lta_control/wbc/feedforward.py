@@ -30,15 +30,38 @@ class GravityFeedForward:
         self._b = np.array([self.mass * self.g, 0.0, 0.0])
 
     def vertical_forces(self, feet_xy: np.ndarray, com_xy: np.ndarray) -> np.ndarray:
-        """Vertical force per stance foot (N) balancing the weight about the CoM."""
-        r = feet_xy - com_xy  # (k, 2)
-        A = np.empty((3, len(r)))
-        A[0], A[1], A[2] = 1.0, r[:, 0], r[:, 1]
-        b = self._b
-        if len(r) == 3:
-            return np.linalg.solve(A, b)
-        # Minimum-norm over four (or two) feet; a tiny ridge keeps a degenerate line well posed.
-        return A.T @ np.linalg.solve(A @ A.T + 1e-9 * np.eye(3), b)
+        """Vertical force per stance foot (N) balancing the weight about the CoM.
+
+        Solves ``A f = [m g, 0, 0]`` with rows ``[1…], [r_x…], [r_y…]`` (r = foot - CoM):
+        exactly for three feet, minimum-norm ``f = Aᵀ (A Aᵀ + εI)⁻¹ b`` otherwise. Written
+        out in floats (3×3 Cramer): it runs every tick and numpy's solve costs ~10 µs
+        of call overhead for a 3×3 system.
+        """
+        r = (np.asarray(feet_xy, dtype=float) - com_xy).tolist()
+        mg = self._b[0]
+        k = len(r)
+        if k == 3:
+            cols = [(1.0, x, y) for x, y in r]
+            (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = cols  # A's columns
+            det = a0 * (b1 * c2 - b2 * c1) - b0 * (a1 * c2 - a2 * c1) + c0 * (a1 * b2 - a2 * b1)
+            # Cramer with right-hand side (mg, 0, 0): replace column i by it.
+            f0 = mg * (b1 * c2 - b2 * c1) / det
+            f1 = -mg * (a1 * c2 - a2 * c1) / det
+            f2 = mg * (a1 * b2 - a2 * b1) / det
+            return np.array([f0, f1, f2])
+        # M = A Aᵀ + εI (symmetric 3×3); y = M⁻¹ b, only its first column matters (b = mg e0).
+        sx = sum(x for x, _ in r)
+        sy = sum(y for _, y in r)
+        sxx = sum(x * x for x, _ in r) + 1e-9
+        syy = sum(y * y for _, y in r) + 1e-9
+        sxy = sum(x * y for x, y in r)
+        m00 = k + 1e-9
+        c00 = sxx * syy - sxy * sxy
+        c01 = -(sx * syy - sxy * sy)
+        c02 = sx * sxy - sxx * sy
+        det = m00 * c00 + sx * c01 + sy * c02
+        y0, y1, y2 = mg * c00 / det, mg * c01 / det, mg * c02 / det
+        return np.array([y0 + y1 * x + y2 * y for x, y in r])
 
     def torques(self, q: np.ndarray, stance_fids: list[int]) -> np.ndarray:
         """Joint torques (nv - 6,), N m, at configuration q with the given stance feet.
@@ -52,5 +75,7 @@ class GravityFeedForward:
         feet = np.array([kin.placement(fid).translation[:2] for fid in stance_fids])
         f = self.vertical_forces(feet, kin.com[:2])
         self.forces = f
-        Jz = np.array([kin.jacobian(fid)[2, 6:] for fid in stance_fids])
-        return g[6:] - Jz.T @ f
+        tau = g[6:].copy()
+        for fid, fi in zip(stance_fids, f.tolist(), strict=True):
+            tau -= fi * kin.jacobian(fid)[2, 6:]
+        return tau

@@ -59,18 +59,23 @@ class WholeBodyIK:
         self._lb = np.full(nv, -_INF)
         self._ub = np.full(nv, _INF)
         self._vmax = limits.velocity / limits.velocity_safety_factor
+        self._neg_vmax = -self._vmax
+        self._sense_cache: dict[tuple[int, ...], np.ndarray] = {}
         self._qlo = limits.lower + limits.margin
         self._qhi = limits.upper - limits.margin
         self.last_dq = np.zeros(nv)
         self.last_exitflag = 0
         self._locked = np.zeros(nv, dtype=bool)
+        self._locked_any = False
 
     def lock(self, v_indices: np.ndarray | list[int]) -> None:
         """Freeze these q̇ entries at zero (base entries included); ``unlock_all`` undoes it."""
         self._locked[np.asarray(v_indices, dtype=int)] = True
+        self._locked_any = bool(self._locked.any())
 
     def unlock_all(self) -> None:
         self._locked[:] = False
+        self._locked_any = False
 
     # -- composition --------------------------------------------------------
     def add_task(self, task: Task) -> Task:
@@ -96,15 +101,23 @@ class WholeBodyIK:
     # -- solve ----------------------------------------------------------------
     def joint_bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Bounds on actuated-joint velocities combining eqs 3.4 and 3.5."""
+        lo, hi = np.empty(self._vmax.shape), np.empty(self._vmax.shape)
+        self._joint_bounds_into(q, lo, hi)
+        return lo, hi
+
+    def _joint_bounds_into(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
         qj = q[7:]
         k = self.limits.position_gain / self.dt
-        lo = np.maximum(-self._vmax, (self._qlo - qj) * k)
-        hi = np.minimum(self._vmax, (self._qhi - qj) * k)
+        np.subtract(self._qlo, qj, out=lo)
+        lo *= k
+        np.maximum(lo, self._neg_vmax, out=lo)
+        np.subtract(self._qhi, qj, out=hi)
+        hi *= k
+        np.minimum(hi, self._vmax, out=hi)
         # Outside the margin already (e.g. started there): allow motion back inside only.
         np.minimum(lo, 0.0, out=lo, where=qj < self._qlo)
         np.maximum(hi, 0.0, out=hi, where=qj > self._qhi)
-        lo = np.minimum(lo, hi)
-        return lo, hi
+        np.minimum(lo, hi, out=lo)
 
     def solve(self) -> np.ndarray:
         """Solve at the configuration of the last ``kin.update``; returns q̇ (nv,).
@@ -130,24 +143,31 @@ class WholeBodyIK:
             b = np.concatenate(bs)
             H += A.T @ A
             f -= A.T @ b
-        lo, hi = self.joint_bounds(kin.q)
+        self._joint_bounds_into(kin.q, self._lb[6:], self._ub[6:])
         self._lb[:6], self._ub[:6] = -_INF, _INF
-        self._lb[6:] = lo
-        self._ub[6:] = hi
-        self._lb[self._locked] = 0.0
-        self._ub[self._locked] = 0.0
+        if self._locked_any:
+            self._lb[self._locked] = 0.0
+            self._ub[self._locked] = 0.0
         crow = [c.rows(kin, self.dt) for c in self.constraints.values()]
         if crow:
             C = np.concatenate([r[0] for r in crow])
             bl = np.concatenate([self._lb] + [r[1] for r in crow])
             bu = np.concatenate([self._ub] + [r[2] for r in crow])
-            sense = np.zeros(bl.shape[0], dtype=np.int32)
-            i = kin.nv
-            for c, r in zip(self.constraints.values(), crow, strict=True):
-                k = r[0].shape[0]
-                if c.equality:
-                    sense[i : i + k] = 5
-                i += k
+            # Row counts per constraint, negative for equalities: the structure changes
+            # only when strategies add or remove constraints, so its sense vector is cached.
+            key = tuple(
+                -len(r[1]) if c.equality else len(r[1])
+                for c, r in zip(self.constraints.values(), crow, strict=True)
+            )
+            sense = self._sense_cache.get(key)
+            if sense is None:
+                sense = np.zeros(bl.shape[0], dtype=np.int32)
+                i = kin.nv
+                for k in key:
+                    if k < 0:
+                        sense[i : i - k] = 5
+                    i += abs(k)
+                self._sense_cache[key] = sense
         else:
             C = np.zeros((0, kin.nv))
             bl, bu = self._lb, self._ub

@@ -10,6 +10,7 @@ RPY angles, which breaks near ±π).
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 
@@ -110,21 +111,24 @@ class FrameTask(Task):
         sel = self._sel
         J = kin.jacobian(self.fid)
         M = kin.placement(self.fid)
-        fb = np.zeros(6)
-        fb[:3] = self.gain * (self.p_target - M.translation)
+        fb = np.empty(6)
+        fb[:3] = self.p_target - M.translation
         if self._needs_rotation:
-            fb[3:] = self.gain * pin.log3(self.R_target @ M.rotation.T)
+            fb[3:] = pin.log3(self.R_target @ M.rotation.T)
+        else:
+            fb[3:] = 0.0
+        fb *= self.gain
         vmax, wmax = self.max_speed
-        if vmax < np.inf:
-            n = float(np.sqrt(fb[0] * fb[0] + fb[1] * fb[1] + fb[2] * fb[2]))
+        if vmax < np.inf or wmax < np.inf:
+            lx, ly, lz, ax, ay, az = fb.tolist()
+            n = math.sqrt(lx * lx + ly * ly + lz * lz)
             if n > vmax:
                 fb[:3] *= vmax / n
-        if wmax < np.inf:
-            n = float(np.sqrt(fb[3] * fb[3] + fb[4] * fb[4] + fb[5] * fb[5]))
+            n = math.sqrt(ax * ax + ay * ay + az * az)
             if n > wmax:
                 fb[3:] *= wmax / n
-        b = self.v_target + fb
-        return J[sel] * self._wcol, b[sel] * self._w
+        fb += self.v_target
+        return J[sel] * self._wcol, fb[sel] * self._w
 
 
 class ComTask(Task):
@@ -242,6 +246,7 @@ class FramesOrientationTask(Task):
         self._fids: dict[str, int] = {}
         self._R: dict[str, np.ndarray] = {}
         self._kin = kin
+        self._tiled: dict[int, np.ndarray] = {}  # per-row weights for n frames
 
     def add(self, key: str, frame: str) -> None:
         """Start holding ``frame`` at its current orientation."""
@@ -257,12 +262,18 @@ class FramesOrientationTask(Task):
         return len(self._fids)
 
     def rows(self, kin: KinematicModel) -> tuple[np.ndarray, np.ndarray]:
-        rows, w = self._rows, self._w
-        A = np.concatenate([kin.jacobian(fid)[rows] for fid in self._fids.values()]) if self._fids else None
-        if A is None:
+        n = len(self._fids)
+        if n == 0:
             return np.zeros((0, kin.nv)), np.zeros(0)
-        errs = [
-            pin.log3(self._R[k] @ kin.placement(fid).rotation.T)[rows - 3] for k, fid in self._fids.items()
-        ]
-        wt = np.tile(w, len(self._fids))
-        return A * wt[:, None], self.gain * np.concatenate(errs) * wt
+        rows, m = self._rows, len(self._rows)
+        A = np.empty((n * m, kin.nv))
+        err = np.empty(n * m)
+        for i, (k, fid) in enumerate(self._fids.items()):
+            A[i * m : (i + 1) * m] = kin.jacobian(fid)[rows]
+            err[i * m : (i + 1) * m] = pin.log3(self._R[k] @ kin.placement(fid).rotation.T)[rows - 3]
+        wt = self._tiled.get(n)
+        if wt is None:
+            wt = self._tiled[n] = np.tile(self._w, n)
+        A *= wt[:, None]
+        err *= self.gain * wt
+        return A, err
