@@ -13,7 +13,9 @@ in-process (``ReplayConfig.metrics_process = False``; debugging, profiling).
 
 from __future__ import annotations
 
-import multiprocessing as mp
+import os
+import subprocess
+import sys
 import traceback
 from contextlib import nullcontext
 from dataclasses import dataclass
@@ -75,11 +77,22 @@ class MetricsProcess:
     """
 
     def __init__(self, setup: MetricsSetup, nq: int, nj: int) -> None:
-        ctx = mp.get_context("spawn")  # no fork of a process that may hold threads (viser, BLAS)
-        self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(target=_worker, args=(child, setup), name="lta-replay-metrics", daemon=True)
-        self._proc.start()
-        child.close()
+        # A plain subprocess on two pipes, not multiprocessing's spawn: spawn re-imports
+        # the caller's __main__, which breaks any script without a __main__ guard.
+        to_child_r, to_child_w = os.pipe()
+        to_parent_r, to_parent_w = os.pipe()
+        root = str(Path(__file__).resolve().parents[1])
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [root, os.environ.get("PYTHONPATH")])))
+        self._proc = subprocess.Popen(
+            [sys.executable, "-m", "app.metrics_worker", str(to_child_r), str(to_parent_w)],
+            pass_fds=(to_child_r, to_parent_w),
+            env=env,
+        )
+        os.close(to_child_r)
+        os.close(to_parent_w)
+        self._conn = Connection(to_child_w, readable=False)
+        self._reply = Connection(to_parent_r, writable=False)
+        self._conn.send(setup)
         self._t = np.empty(BATCH)
         self._q = np.empty((BATCH, nq))
         self._dq = np.empty((BATCH, nj))
@@ -96,7 +109,7 @@ class MetricsProcess:
 
     def _expect(self, what: str) -> object:
         try:
-            kind, payload = self._conn.recv()
+            kind, payload = self._reply.recv()
         except EOFError:
             raise RuntimeError("replay metrics worker exited without a reply") from None
         if kind == "error":
@@ -142,29 +155,32 @@ class MetricsProcess:
         self._flush()
         self._conn.send(("end", None))
         summary = self._expect("summary")
-        self._proc.join(timeout=10.0)
+        self._proc.wait(timeout=10.0)
         self._conn.close()
+        self._reply.close()
         assert isinstance(summary, dict)
         return summary
 
     def close(self) -> None:
         """Stop the worker without a summary (the loop failed)."""
-        if self._proc.is_alive():
+        if self._proc.poll() is None:
             self._proc.kill()
-            self._proc.join(timeout=5.0)
+            self._proc.wait(timeout=5.0)
         self._conn.close()
+        self._reply.close()
 
 
-def _worker(conn: Connection, setup: MetricsSetup) -> None:
+def _worker(conn: Connection, reply: Connection) -> None:
     try:
+        setup = conn.recv()
         inline = InlineMetrics(setup)
-        conn.send(("ready", None))
+        reply.send(("ready", None))
         names: list[str] = []
         stance_of: dict[int, tuple[str, ...]] = {}
         while True:
             kind, payload = conn.recv()
             if kind == "end":
-                conn.send(("summary", inline.finish()))
+                reply.send(("summary", inline.finish()))
                 return
             new_names, t, q, dq, ee, flags, sid, tick, qp = payload
             names.extend(new_names)
@@ -184,5 +200,11 @@ def _worker(conn: Connection, setup: MetricsSetup) -> None:
                     qp_us=float(qp[i]),
                 )
                 inline.record(float(t[i]), q[i], dq[i], info)
+    except EOFError:  # the parent went away: nothing to report to
+        return
     except Exception:
-        conn.send(("error", traceback.format_exc()))
+        reply.send(("error", traceback.format_exc()))
+
+
+if __name__ == "__main__":
+    _worker(Connection(int(sys.argv[1]), writable=False), Connection(int(sys.argv[2]), readable=False))

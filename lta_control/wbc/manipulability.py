@@ -14,6 +14,7 @@ reuses the tick's own Jacobians for f(q): one extra kinematic pass every
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -54,6 +55,12 @@ class ManipulabilityGradient:
         for i, lb in enumerate(limbs):
             shapes.setdefault((len(lb.v_indices), lb.position_only), []).append(i)
         self._groups = [np.array(v) for v in shapes.values()]
+        self._slices: list[tuple[slice, slice | np.ndarray]] = []
+        for lb in limbs:
+            v = np.asarray(lb.v_indices)
+            contiguous = v.size and np.array_equal(v, np.arange(v[0], v[0] + v.size))
+            cols = slice(int(v[0]), int(v[0]) + v.size) if contiguous else v
+            self._slices.append((slice(0, 3) if lb.position_only else slice(0, 6), cols))
         self.stride = int(stride)
         self._grad = np.zeros(kin.nv)
         self._calls = 0
@@ -66,18 +73,20 @@ class ManipulabilityGradient:
         return self._f(lambda fid: pin.getFrameJacobian(model, data, fid, _LWA))
 
     def _f(self, jacobian) -> np.ndarray:
-        # np.linalg.det costs ~9 µs per call from Python: group limbs whose reduced
-        # matrices share a shape (the four legs) into one batched call.
+        # np.linalg.det costs ~10 µs per call from Python (more than a 6×6 LU): 3×3
+        # limb matrices (legs) use the cofactor formula in floats, others one det each.
         out = np.empty(len(self.limbs))
-        for idx in self._groups:
-            mats = []
-            for i in idx:
-                limb = self.limbs[i]
-                J = jacobian(self._fids[i])[:, limb.v_indices]
-                J = J[:3] if limb.position_only else J
-                mats.append(J if self._square[i] else J @ J.T)
-            d = np.linalg.det(np.stack(mats))
-            out[idx] = np.where(self._square[idx], np.abs(d), np.sqrt(np.maximum(d, 0.0)))
+        for i in range(len(self.limbs)):
+            rows, cols = self._slices[i]
+            J = jacobian(self._fids[i])[rows, cols]
+            if not self._square[i]:
+                J = J @ J.T
+            if J.shape == (3, 3):
+                (a, b, c), (d, e, f), (g, h, k) = J.tolist()
+                det = a * (e * k - f * h) - b * (d * k - f * g) + c * (d * h - e * g)
+            else:
+                det = float(np.linalg.det(J))
+            out[i] = abs(det) if self._square[i] else math.sqrt(max(det, 0.0))
         return out
 
     def compute(self, q: np.ndarray) -> np.ndarray:
