@@ -57,6 +57,11 @@ class ServeConfig:
     status_port: int | None = None
     duration_s: float | None = None
     publish_every: int = 16  # ticks between snapshots: 500 / 16 = 31 Hz
+    #: The last this-many seconds before each deadline are waited out by spinning, not
+    #: sleeping: a sleeping vCPU wakes ~100 µs late (median, measured on the 2-core VM).
+    spin_s: float = 0.0003
+    #: Pin the loop process to the last CPU and the console to the others (≥ 2 CPUs).
+    pin_cpus: bool = True
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
 
 
@@ -334,6 +339,8 @@ class ControlService:
 
     def _run(self) -> None:
         dt = self.cfg.teleop.dt
+        spin = self.cfg.spin_s
+        self._published_tick = 0
         t = 0.0
         wall0 = time.perf_counter()
         deadline = wall0
@@ -362,18 +369,26 @@ class ControlService:
             if work > self._work_max:
                 self._work_max = work
             self.ticks += 1
+            deadline += dt
+            # Book-keeping goes into the tick's slack: a snapshot (~0.2 ms with its pickling)
+            # waits for a tick that left at least half the period free.
+            slack = deadline - time.perf_counter()
             if self.ticks % 500 == 0:
                 self._timing = self.timing()
-            if self.ticks % self.cfg.publish_every == 0:
+            due = self.ticks - self._published_tick >= self.cfg.publish_every
+            if due and (slack > 0.5 * dt or self.ticks - self._published_tick >= 4 * self.cfg.publish_every):
                 self._publish()
-            deadline += dt
+                self._published_tick = self.ticks
             now = time.perf_counter()
             if now > deadline:
                 self.deadline_misses += 1
                 if now - deadline > 0.05:  # far behind (debugger, suspend): resynchronise
                     deadline = now
             else:
-                time.sleep(deadline - now)
+                if deadline - now > spin:
+                    time.sleep(deadline - now - spin)
+                while time.perf_counter() < deadline:
+                    pass
             if self.cfg.duration_s is not None and time.perf_counter() - wall0 >= self.cfg.duration_s:
                 break
         self._publish()

@@ -59,8 +59,23 @@ def _realtime_priority() -> str:
         return "normal (no permission for real-time scheduling)"
 
 
+def _loop_cpus() -> tuple[set[int], set[int]] | None:
+    """(loop CPU, console CPUs) when this process may use ≥ 2 CPUs, else None."""
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return None
+    return ({cpus[-1]}, set(cpus[:-1])) if len(cpus) >= 2 else None
+
+
 def _child(cfg: ServeConfig, commands: mp.Queue, snapshots, ready) -> None:
     scheduling = _realtime_priority()
+    split = _loop_cpus() if cfg.pin_cpus else None
+    if split is not None:
+        # The loop gets a CPU of its own: the console's Python and a browser on the same
+        # machine then never take it between two ticks (the parent pins itself to the rest).
+        os.sched_setaffinity(0, split[0])
+        scheduling += f", CPU {min(split[0])}"
     try:
         svc = ControlService(cfg)
     except Exception as exc:  # reported to the parent, which exits non-zero
@@ -135,6 +150,9 @@ class ServiceProcess:
             self._proc.join(5)
             raise ServiceError(payload)
         self.scene: SceneInfo = payload
+        split = _loop_cpus() if cfg.pin_cpus else None
+        if split is not None:
+            os.sched_setaffinity(0, split[1])  # the console (viser, redraw) off the loop's CPU
         self._recv = recv
         self._latest: Snapshot | None = None
         self._have = threading.Event()

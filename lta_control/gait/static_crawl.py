@@ -15,6 +15,7 @@ choice that keeps each foot centred under its hip over its stance).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -74,7 +75,7 @@ def _smooth(s: float) -> float:
 
 
 def _rot2(yaw: float) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
+    c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s], [s, c]])
 
 
@@ -138,10 +139,10 @@ class StaticCrawl:
         """
         cfg = self.config
         v = np.asarray(v_cmd_xy, dtype=float)
-        speed = float(np.linalg.norm(v))
+        speed = math.hypot(float(v[0]), float(v[1]))
         if speed > cfg.max_speed:
             v = v * (cfg.max_speed / speed)
-        wz = float(np.clip(yaw_rate, -cfg.max_yaw_rate, cfg.max_yaw_rate))
+        wz = min(max(float(yaw_rate), -cfg.max_yaw_rate), cfg.max_yaw_rate)
         self.base_xy = self.base_xy + _rot2(self.base_yaw) @ v * dt
         self.base_yaw += wz * dt
         foot = self.swing_foot
@@ -170,10 +171,12 @@ class StaticCrawl:
         s = min(self.t_phase / cfg.swing_s, 1.0)
         sx = _smooth(s)
         p = self._start + (self._goal - self._start) * sx
-        p[2] = self._start[2] + (self._goal[2] - self._start[2]) * sx + cfg.step_height * np.sin(np.pi * s)
+        p[2] = (
+            self._start[2] + (self._goal[2] - self._start[2]) * sx + cfg.step_height * math.sin(math.pi * s)
+        )
         ds = 30.0 * s * s * (1.0 - s) ** 2 / cfg.swing_s
         vel = (self._goal - self._start) * ds
-        vel[2] += cfg.step_height * np.pi * np.cos(np.pi * s) / cfg.swing_s
+        vel[2] += cfg.step_height * math.pi * math.cos(math.pi * s) / cfg.swing_s
         stance = tuple(k for k in self.feet if k != foot)
         com = self._com_goal
         if s >= 1.0 and swing_contact is False and self._probe < cfg.probe_depth:

@@ -17,6 +17,7 @@ crawl are not possible without the WBC and hold. Joint limits stay enforced.
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -208,7 +209,7 @@ class TeleopController:
 
     def base_yaw(self) -> float:
         R = self.kin.placement(self.frames.base).rotation
-        return float(np.arctan2(R[1, 0], R[0, 0]))
+        return math.atan2(float(R[1, 0]), float(R[0, 0]))
 
     def begin_crawl(self, crawl: StaticCrawl) -> None:
         """Problem for a static crawl: base height/attitude held, EE welded to the base, CoM task."""
@@ -266,7 +267,7 @@ class TeleopController:
             self.set_stance(FOOT_ORDER)
         self.crawl_com.target[:2] = ref.com_target_xy
         dyaw = ref.base_yaw - self.crawl_yaw0
-        c, s = np.cos(dyaw), np.sin(dyaw)
+        c, s = math.cos(dyaw), math.sin(dyaw)
         Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         self.crawl_base.set_target(
             np.array([ref.base_xy[0], ref.base_xy[1], self.crawl_z]), Rz @ self.crawl_R0
@@ -446,7 +447,10 @@ class TeleopController:
     def body_settled(self) -> bool:
         """Measured base horizontal speed below ``settle_speed`` (True without a measurement)."""
         m = self.measured
-        return m is None or float(np.linalg.norm(m.base_lin_vel[:2])) < self.config.settle_speed
+        return (
+            m is None
+            or math.hypot(float(m.base_lin_vel[0]), float(m.base_lin_vel[1])) < self.config.settle_speed
+        )
 
     def emergency_hold(self) -> None:
         """Switch to TS0 at once, skipping any exit phase (e-stop). The IK state freezes

@@ -12,6 +12,7 @@ re-anchors and the robot never jumps.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,8 +23,8 @@ from lta_control.teleop.operator_frame import HandPose
 
 def yaw_rotation(R: np.ndarray) -> np.ndarray:
     """Rotation about world z with the heading of R's x axis."""
-    yaw = float(np.arctan2(R[1, 0], R[0, 0]))
-    c, s = np.cos(yaw), np.sin(yaw)
+    yaw = math.atan2(float(R[1, 0]), float(R[0, 0]))
+    c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 

@@ -9,6 +9,7 @@ driven to a safe end by :meth:`Strategy.finish` before the next one starts.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -396,7 +397,7 @@ class Crawl(Strategy):
             dp, dw = self.map.displacement(self.hand)
             R = yaw_rotation(c.kin.placement(c.frames.base).rotation)
             off = (R.T @ dp)[:2]
-            n = float(np.linalg.norm(off))
+            n = math.hypot(float(off[0]), float(off[1]))
             off = off * max(0.0, n - cfg.ts4_deadband) / n if n > 1e-9 else off
             v = cfg.ts4_velocity_gain * off
             wz = cfg.ts4_yaw_gain * float(dw[2])
@@ -452,7 +453,7 @@ class GaitWalk(Strategy):
             dp, dw = self.map.displacement(self.hand)
             R = yaw_rotation(c.kin.placement(c.frames.base).rotation)
             off = (R.T @ dp)[:2]
-            n = float(np.linalg.norm(off))
+            n = math.hypot(float(off[0]), float(off[1]))
             off = off * max(0.0, n - cfg.ts4_deadband) / n if n > 1e-9 else off
             v, wz, gait = cfg.ts4_velocity_gain * off, cfg.ts4_yaw_gain * float(dw[2]), self.gait
         m = c.measured

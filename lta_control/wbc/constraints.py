@@ -91,6 +91,14 @@ class HaltConstraint(Constraint):
             C = J[:3] if self.rolling_radius == 0.0 else J[:3] + self._roll @ J[3:]
             rhs = self.k * (self.p_lock - M.translation)
             return C, rhs, rhs
+        if self._position_only:  # welded position (TS4: EE to the base): three rows only
+            B = kin.placement(self.rid)
+            Jb = kin.jacobian(self.rid)
+            Rb, pb = B.rotation, B.translation
+            # point of the base frame coinciding with the halted frame: v = v_b + ω_b × r
+            C = J[:3] - Jb[:3] + skew(M.translation - pb) @ Jb[3:]
+            rhs = self.k * (Rb @ self.p_lock + pb - M.translation)
+            return C, rhs, rhs
         err = np.empty(6)
         if self.rid is None:
             C = J[self.sel] if self.rolling_radius == 0.0 else (J[:3] + self._roll @ J[3:])[self.sel]
