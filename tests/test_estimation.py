@@ -154,6 +154,7 @@ def estimate(
     legs: bool = True,
     gyro_bias: np.ndarray | None = None,
     quat0: np.ndarray | None = None,
+    acc_bias: np.ndarray | None = None,
 ) -> Track:
     """Run the estimator over a recording, started at the true pose (or at ``quat0``).
 
@@ -165,9 +166,10 @@ def estimate(
     out = {k: [] for k in Track.__dataclass_fields__}
     no_contact = np.zeros(4, dtype=bool)
     bias = np.zeros(3) if gyro_bias is None else gyro_bias
+    abias = np.zeros(3) if acc_bias is None else acc_bias
     for i in range(n):
         s = est.update(
-            ImuSample(rec.gyro[i] + bias, rec.acc[i]),
+            ImuSample(rec.gyro[i] + bias, rec.acc[i] + abias),
             rec.q[i],
             rec.dq[i],
             rec.contact[i] if legs else no_contact,
@@ -458,11 +460,15 @@ def test_kalman_crawl_position_drift_and_velocity_error(b1, crawl, crawl_track):
     assert np.abs(err[:, 2]).max() < 0.006
     v = vel_rms(crawl, crawl_track)
     assert v.max() < 0.006, v  # measured (0.8, 0.6, 2.9) mm/s
-    # without leg information (all feet "swing") the same filter is dead reckoning on the IMU
-    imu_only = estimate(b1, crawl, legs=False)
-    err0 = imu_only.pos - crawl.pos
-    assert np.linalg.norm(err0[-1, :2]) > 20 * np.linalg.norm(err[-1, :2])  # measured 0.40 m
-    assert abs(err0[-1, 2]) > 0.2  # measured 1.4 m
+    # Without leg information (all feet "swing") the same filter is dead reckoning on the
+    # IMU. The simulated IMU is exact, so give both runs a consumer-MEMS accelerometer bias
+    # (0.02-0.03 m/s²): that is what dead reckoning cannot remove and the legs can.
+    acc_bias = np.array([0.02, -0.02, 0.03])
+    errb = estimate(b1, crawl, acc_bias=acc_bias).pos - crawl.pos
+    err0 = estimate(b1, crawl, legs=False, acc_bias=acc_bias).pos - crawl.pos
+    assert np.linalg.norm(errb[-1]) < 0.01  # measured 2.9 mm
+    assert np.linalg.norm(err0[-1, :2]) > 20 * np.linalg.norm(errb[-1, :2])  # measured 0.56 m vs 1.1 mm
+    assert abs(err0[-1, 2]) > 0.5  # measured 1.35 m
     # without the rolling-foot model the foot centres "slip" by ρ·Δθ: measured 8.8 mm drift
     no_roll = estimate(b1, crawl, EstimatorConfig(rolling_feet=False))
     assert np.linalg.norm(no_roll.pos[-1, :2] - crawl.pos[-1, :2]) > 2.0 * np.linalg.norm(err[-1, :2])
