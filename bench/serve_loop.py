@@ -37,11 +37,12 @@ def _state(port: int) -> dict:
         return json.loads(r.read())
 
 
-def run(seconds: float, robot: str, with_browser: bool) -> dict:
+def run(seconds: float, robot: str, with_browser: bool, config: Path | None = None) -> dict:
     port, sport = _free_port(), _free_port()
+    extra = ["--config", str(config)] if config is not None else []
     proc = subprocess.Popen(
         [sys.executable, "-m", "app.cli", "serve", "--robot", robot, "--port", str(port),
-         "--status-port", str(sport), "--mocap", f"replay:{CLIP}"],
+         "--status-port", str(sport), "--mocap", f"replay:{CLIP}", *extra],
         cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
     )  # fmt: skip
     ready = threading.Event()
@@ -107,10 +108,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--robot", default="b1_z1")
     ap.add_argument("--json", type=Path)
+    ap.add_argument("--config", type=Path, help="ServeConfig TOML passed to serve (e.g. spin_s)")
+    ap.add_argument("--browser", choices=("both", "no", "yes"), default="both")
     args = ap.parse_args(argv)
     out = []
-    for with_browser in (False, True):
-        r = run(args.seconds, args.robot, with_browser)
+    modes = {"both": (False, True), "no": (False,), "yes": (True,)}[args.browser]
+    for with_browser in modes:
+        r = run(args.seconds, args.robot, with_browser, args.config)
         out.append(r)
         w, late = r["timing"]["work_us"], r["timing"]["late_us"]
         print(
