@@ -61,6 +61,15 @@ def reference_us(n: int = 2000) -> float:
     return float(np.median(out) * 1e6)
 
 
+def placo_us() -> float:
+    """Median µs of placo's TS1a tick from bench/wbc_tick.py (the issue's own yardstick:
+    26 µs on the host of the previous stop), measured now, in this process."""
+    sys.path.insert(0, str(ROOT / "bench"))
+    from wbc_tick import bench_placo
+
+    return float(bench_placo("TS1a", 1000)["median_us"])
+
+
 def one(metrics_process: bool, duration: float | None) -> dict:
     r = run_replay(ReplayConfig(CLIP, duration_s=duration, metrics_process=metrics_process))
     return {
@@ -81,11 +90,12 @@ def main() -> None:
     runs = []
     for i in range(args.runs):
         ref = reference_us()
+        pl = placo_us()
         worker = one(True, args.duration)
         inline = one(False, args.duration)
-        runs.append({"ref_us": ref, "worker": worker, "inline": inline})
+        runs.append({"ref_us": ref, "placo_us": pl, "worker": worker, "inline": inline})
         print(
-            f"run {i}: ref {ref:6.1f} µs"
+            f"run {i}: ref {ref:6.1f} µs, placo {pl:5.1f} µs"
             f" | RTF worker {worker['rtf']:.2f} (tick {worker['tick_us_median']:.0f} µs)"
             f" | RTF inline {inline['rtf']:.2f} (tick {inline['tick_us_median']:.0f} µs)",
             flush=True,
@@ -98,6 +108,7 @@ def main() -> None:
         "runs": runs,
         "median": {
             "ref_us": float(np.median([r["ref_us"] for r in runs])),
+            "placo_us": float(np.median([r["placo_us"] for r in runs])),
             "rtf_worker": med("worker", "rtf"),
             "rtf_inline": med("inline", "rtf"),
             "tick_us_median_worker": med("worker", "tick_us_median"),
@@ -108,7 +119,8 @@ def main() -> None:
     print(
         f"median over {args.runs} runs: RTF {m['rtf_worker']:.2f} with the metrics worker, "
         f"{m['rtf_inline']:.2f} in-process; controller tick {m['tick_us_median_worker']:.0f} / "
-        f"{m['tick_us_p99_worker']:.0f} µs (median/p99); reference workload {m['ref_us']:.1f} µs"
+        f"{m['tick_us_p99_worker']:.0f} µs (median/p99); reference workload {m['ref_us']:.1f} µs, "
+        f"placo TS1a tick {m['placo_us']:.1f} µs"
     )
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
