@@ -181,7 +181,7 @@ def _load_serve_config(args: argparse.Namespace):
             if k not in tknown:
                 raise ValueError(f"{args.config}: unknown key teleop.{k!r}")
         cfg = dataclasses.replace(cfg, **data, teleop=dataclasses.replace(TeleopConfig(), **teleop))
-    for name in ("robot", "mocap", "host", "port", "status_port", "duration_s"):
+    for name in ("robot", "mocap", "mocap_template", "host", "port", "status_port", "duration_s"):
         v = getattr(args, name)
         if v is not None:
             setattr(cfg, name, v)
@@ -269,7 +269,17 @@ def main(argv: list[str] | None = None) -> int:
     s = sub.add_parser("serve", help="start the operator console (MuJoCo in real time + browser UI)")
     s.add_argument("--robot", default=None, help=f"one of {registry.names()} (default {registry.DEFAULT})")
     s.add_argument("--backend", default="mujoco", choices=["mujoco"], help="simulation backend")
-    s.add_argument("--mocap", default=None, help="virtual (default) | replay:FILE.bvh")
+    s.add_argument(
+        "--mocap",
+        default=None,
+        help="virtual (default) | replay:FILE.bvh | axis:HOST:PORT (live Axis BVH broadcast over TCP)",
+    )
+    s.add_argument(
+        "--mocap-template",
+        dest="mocap_template",
+        default=None,
+        help="BVH file with the streamed avatar's hierarchy (axis:, default: the PN-style sample skeleton)",
+    )
     s.add_argument("--host", default=None, help="bind address (default 127.0.0.1)")
     s.add_argument("--port", type=int, default=None, help="console port (default 8080)")
     s.add_argument("--status-port", dest="status_port", type=int, default=None, help="JSON status port")

@@ -13,7 +13,7 @@ import queue
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -24,12 +24,18 @@ from lta_control.teleop.controller import TeleopController
 from lta_control.teleop.operator_frame import OperatorFrame
 from lta_control.types import JointCommand
 from lta_control.wbc.constraints import signed_margin
-from mocap_adapters.bvh import load_bvh
+from mocap_adapters.axis_stream import AxisLiveSource, LiveStatus, restamp
+from mocap_adapters.bvh import BvhError, load_bvh
 from mocap_adapters.bvh_source import BvhReplaySource
+from mocap_adapters.frame_converter import FrameConverter
 from mocap_adapters.skeleton import check_drivable
 from mocap_adapters.virtual_hands import VirtualHands
 from robots import registry
 from robots.description import FOOT_ORDER
+
+#: Hierarchy of the live stream when none is given: the project's own PN-style 59-joint
+#: (Axis Neuron legacy) skeleton, as written by recordings/make_sample_clip.py.
+DEFAULT_LIVE_TEMPLATE = Path(__file__).resolve().parents[1] / "recordings" / "sample_all_strategies.bvh"
 
 #: TeleopConfig fields the console may change while running.
 TUNABLE = frozenset({"ee_gain", "base_gain", "w_ee", "w_base", "w_com", "w_joint"})
@@ -44,7 +50,10 @@ class ServiceError(Exception):
 class ServeConfig:
     """``lta-console serve`` options.
 
-    mocap: ``virtual`` (console-driven hands) or ``replay:FILE`` (a BVH clip, looped).
+    mocap: ``virtual`` (console-driven hands), ``replay:FILE`` (a BVH clip, looped by
+    default) or ``axis:HOST:PORT`` (live Perception Neuron: a TCP client of Axis
+    Neuron / Axis Studio's BVH broadcast; ``mocap_template`` is the streamed avatar's
+    BVH hierarchy, default: the project's PN-style 59-joint sample skeleton).
     host/port: the console's address (127.0.0.1 unless told otherwise); the JSON
     status endpoint listens on ``status_port`` (default port + 1) on the same host.
     duration_s: stop by itself after this much wall time (None: until signalled).
@@ -52,6 +61,7 @@ class ServeConfig:
 
     robot: str = registry.DEFAULT
     mocap: str = "virtual"
+    mocap_template: str | None = None
     host: str = "127.0.0.1"
     port: int = 8080
     status_port: int | None = None
@@ -101,6 +111,9 @@ class Snapshot:
     replay_name: str | None = None
     hand: np.ndarray | None = None  # virtual right hand, hip frame (m)
     timing: dict = field(default_factory=dict)  # ControlService.timing(), refreshed ~1 Hz
+    mocap_source: str = "virtual"  # "virtual" | "replay" | "live"
+    live: dict | None = None  # LiveStatus fields of a live source
+    loop_replay: bool = True
 
     def to_json(self) -> dict:
         """JSON-friendly summary (no geometry)."""
@@ -133,6 +146,9 @@ class Snapshot:
             "replay_t": self.replay_t,
             "hand": None if self.hand is None else self.hand.tolist(),
             "timing": self.timing,
+            "mocap_source": self.mocap_source,
+            "live": self.live,
+            "loop_replay": self.loop_replay,
         }
 
 
@@ -148,11 +164,17 @@ class ControlService:
         self.replay: BvhReplaySource | None = None
         self.mirror = False
         self._clip_path: Path | None = None
+        self.live: AxisLiveSource | None = None
+        self.loop_replay = True
         if cfg.mocap.startswith("replay:"):
             self._clip_path = Path(cfg.mocap[len("replay:") :])
             self.replay = self._load_replay(self._clip_path)
+        elif cfg.mocap.startswith("axis:"):
+            self.live = self._open_live(cfg.mocap, cfg.mocap_template)
         elif cfg.mocap != "virtual":
-            raise ServiceError(f"--mocap must be 'virtual' or 'replay:FILE', got {cfg.mocap!r}")
+            raise ServiceError(
+                f"--mocap must be 'virtual', 'replay:FILE' or 'axis:HOST:PORT', got {cfg.mocap!r}"
+            )
         self.ctl = TeleopController(self.desc, cfg.teleop)
         q0 = self.ctl.frames.home_q()
         self.sim = MujocoSim(self.desc, np.concatenate([q0[:7], self.ctl.frames.joints_of(q0)]))
@@ -225,12 +247,25 @@ class ControlService:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout)
+        if self.live is not None:
+            self.live.stop(timeout=max(timeout, 0.5))
 
     @property
     def running(self) -> bool:
         return self._thread is not None and self._thread.is_alive()
 
     # -- the loop -----------------------------------------------------------------------
+    @staticmethod
+    def _open_live(spec: str, template: str | None) -> AxisLiveSource:
+        host, sep, port = spec[len("axis:") :].rpartition(":")
+        if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+            raise ServiceError(f"--mocap axis:HOST:PORT: cannot read host and port from {spec!r}")
+        path = Path(template) if template else DEFAULT_LIVE_TEMPLATE
+        try:
+            return AxisLiveSource(host, int(port), path).start()
+        except (BvhError, OSError, ValueError) as exc:
+            raise ServiceError(f"mocap template {path}: {exc}") from exc
+
     def _load_replay(self, path: Path) -> BvhReplaySource:
         clip = load_bvh(path)
         reason = check_drivable(clip)
@@ -263,6 +298,10 @@ class ControlService:
                 self.mirror = bool(value)
                 if self._clip_path is not None:
                     self._load(self._clip_path)
+                if self.live is not None:
+                    self.live.converter = FrameConverter(self.live.template, mirror=self.mirror)
+            elif kind == "loop":
+                self.loop_replay = bool(value)
             elif kind == "tune":
                 name, v = value  # type: ignore[misc]
                 self._tune(str(name), float(v))
@@ -311,12 +350,18 @@ class ControlService:
             self.ctl.ik.tasks[task].gain = value
 
     def _frame(self, t: float, dt: float) -> OperatorFrame | None:
+        if self.live is not None:
+            f = self.live.latest()  # None when stale: the controller holds the robot (TS0)
+            return None if f is None or self.paused else restamp(f, t)
         if self.replay is None:
             return self.hands.frame_at(t)
         if self.paused:
             return None  # no fresh frame: the controller goes to TS0 after its timeout
         self._replay_t += dt * self.replay_speed
         if self._replay_t > self.replay.duration:
+            if not self.loop_replay:
+                self._replay_t = self.replay.duration
+                return None  # the clip ended: no more frames, TS0 after the stream timeout
             self._replay_t = 0.0  # loop
         f = self.replay.frame_at(self._replay_t)
         return OperatorFrame(
@@ -393,6 +438,14 @@ class ControlService:
                 break
         self._publish()
 
+    def _mocap_source(self) -> str:
+        return "live" if self.live is not None else "replay" if self.replay is not None else "virtual"
+
+    def _mocap_age(self, live: LiveStatus | None) -> float:
+        if live is not None:
+            return float("inf") if live.age_s is None else live.age_s
+        return 0.0 if not self.paused else float("inf")
+
     def _publish(self) -> None:
         ctl, sim = self.ctl, self.sim
         now = time.perf_counter()
@@ -419,6 +472,7 @@ class ControlService:
             cop = sum(forces[i] * np.asarray(feet[k])[:2] for i, k in enumerate(FOOT_ORDER)) / forces.sum()
         sel = ctl.selector
         d = sim.data
+        live = self.live.status() if self.live is not None else None
         self._snapshot = Snapshot(
             t=ctl.t,
             strategy=ctl.strategy_name,
@@ -446,12 +500,19 @@ class ControlService:
             deadline_misses=self.deadline_misses,
             qp_failures=ctl.qp_failures,
             last_error=self.error or ctl.last_error,
-            mocap_age_s=0.0 if not self.paused else float("inf"),
+            mocap_age_s=self._mocap_age(live),
             ee_error_mm=ee_err,
             replay_t=self._replay_t if self.replay is not None else None,
             replay_name=self._clip_path.name if self._clip_path is not None else None,
-            hand=self.hands.right.position.copy() if self.replay is None else None,
+            hand=self.hands.right.position.copy() if self.replay is None and self.live is None else None,
             timing=self._timing,
+            mocap_source="live"
+            if self.live is not None
+            else "replay"
+            if self.replay is not None
+            else "virtual",
+            live=None if live is None else asdict(live),
+            loop_replay=self.loop_replay,
         )
         if self.on_publish is not None:
             self.on_publish(self._snapshot)

@@ -254,7 +254,13 @@ class Console:
             speed.on_update(self._guard(lambda _e: svc.submit("speed", speed.value)))
             seek = gui.add_button_group("seek", ("-10 s", "-1 s", "+1 s", "+10 s"))
             seek.on_click(self._guard(lambda e: svc.submit("seek_by", float(e.target.value.split()[0]))))
+            self.loop_box = gui.add_checkbox("loop", True)
+            self.loop_box.on_update(self._guard(lambda _e: svc.submit("loop", self.loop_box.value)))
             self.replay_md = gui.add_markdown("virtual hands")
+        with gui.add_folder("Live (suit)"):
+            self.live_md = gui.add_markdown(
+                "no live source: start with `--mocap axis:HOST:PORT` (Axis Neuron/Studio BVH broadcast)"
+            )
         with gui.add_folder("Status"):
             self.status_md = gui.add_markdown("starting")
             gui.add_markdown(
@@ -413,7 +419,16 @@ class Console:
                 " (paused)" if snap.paused else ""
             )
         else:
-            self.replay_md.content = "virtual hands"
+            self.replay_md.content = "live suit" if snap.live is not None else "virtual hands"
+        if snap.live is not None:
+            lv = snap.live
+            icon = {"connected": "🟢", "connecting": "🟡"}.get(lv["state"], "🔴")
+            age = "-" if lv["age_s"] is None else f"{lv['age_s'] * 1e3:.0f} ms"
+            self.live_md.content = (
+                f"{icon} **{lv['state']}** to `{lv['address']}`  \n"
+                f"frames {lv['frames']}, invalid {lv['invalid_frames']}, reconnects {lv['reconnects']}, "
+                f"last frame {age} ago" + (f"  \n{lv['last_error']}" if lv["last_error"] else "")
+            )
         if self.ui_updates % 6 == 0:  # plots at 5 Hz, last 20 s
             self._plot_t = np.append(self._plot_t, snap.t)[-100:]
             for k in self._plot:

@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import socket
 import struct
-import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
+from axis_server import AxisServer, string_record
 
 from mocap_adapters.axis_stream import AxisFrameError, AxisFrameSplitter, AxisLiveSource, fit_channels
 from mocap_adapters.bvh import load_bvh
@@ -25,10 +25,6 @@ from mocap_adapters.frame_converter import FrameConverter
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "mocap"
 STREAMER = SHARED / "pn_axisneuron_fullbody_displacement_2frames_axis-streamer.bvh"
 SAMPLE = Path(__file__).resolve().parents[1] / "recordings" / "sample_all_strategies.bvh"
-
-
-def string_record(values: np.ndarray, name: str = "Avatar00") -> bytes:
-    return ("0 " + name + " " + " ".join(f"{v:.6f}" for v in values) + " ||").encode()
 
 
 def binary_record(values: np.ndarray, frame: int = 0, disp: bool = True, ref: bool = False) -> bytes:
@@ -126,37 +122,6 @@ def test_live_converter_matches_the_replay_source_frame_by_frame(path: Path, mir
         else:
             assert np.allclose(a.right_flexion, b.right_flexion, atol=1e-9, equal_nan=True)
             assert np.allclose(a.left_flexion, b.left_flexion, atol=1e-9, equal_nan=True)
-
-
-class AxisServer:
-    """A stand-in for Axis Neuron's TCP BVH broadcast: replays clip rows at the clip's rate."""
-
-    def __init__(self, clip_path: Path, frames: int, garbage_every: int = 0) -> None:
-        self.clip = load_bvh(clip_path)
-        self.frames, self.garbage_every = frames, garbage_every
-        self.sock = socket.create_server(("127.0.0.1", 0))
-        self.port = self.sock.getsockname()[1]
-        self.sent = 0
-        self.done = threading.Event()
-        self.release = threading.Event()  # hold the connection open until told to drop it
-        threading.Thread(target=self._serve, daemon=True).start()
-
-    def _serve(self) -> None:
-        conn, _ = self.sock.accept()
-        with conn:
-            t0 = time.monotonic()
-            for k in range(self.frames):
-                if self.garbage_every and k % self.garbage_every == self.garbage_every - 1:
-                    conn.sendall(b"0 Avatar00 garbage ||")
-                conn.sendall(string_record(self.clip.values[k % self.clip.n_frames]))
-                self.sent += 1
-                # pace like the suit (50 Hz clip): the client must cope with a live rate
-                delay = t0 + (k + 1) * self.clip.frame_time - time.monotonic()
-                if delay > 0:
-                    time.sleep(delay)
-            self.done.set()
-            self.release.wait(10)
-        self.sock.close()
 
 
 def wait_for(cond, timeout: float = 10.0) -> None:

@@ -304,3 +304,36 @@ def test_control_process_exits_when_the_console_process_is_killed():
     s.proc.kill()
     s.proc.wait(5)
     wait_until(lambda: not any(Path(f"/proc/{k}").exists() for k in kids), 10, "the control process to exit")
+
+
+def test_live_suit_stream_drives_the_robot_and_a_stalled_or_dropped_stream_holds_it():
+    """``--mocap axis:HOST:PORT``: a recording streamed like Axis Neuron's BVH broadcast over
+    a real TCP socket drives the service; when the stream stalls the robot holds (TS0), and a
+    dropped connection is shown and retried."""
+    from axis_server import AxisServer
+
+    server = AxisServer(REPO / "recordings" / "sample_all_strategies.bvh", frames=350)  # 7 s at 50 Hz
+    s = Served("--mocap", f"axis:127.0.0.1:{server.port}")
+    try:
+        st = wait_until(lambda: (x := s.state())["strategy"] == "TS1a" and x, 40, "the streamed TS1a")
+        assert st["mocap_source"] == "live" and st["live"]["state"] == "connected"
+        assert st["live"]["frames"] > 100 and st["live"]["invalid_frames"] == 0
+        wait_until(server.done.is_set, 30, "the end of the stream")
+        # connected but silent: the frames go stale and the controller holds the robot
+        st = wait_until(lambda: (x := s.state())["strategy"] == "TS0" and x, 10, "TS0 on a stalled stream")
+        assert st["live"]["state"] == "connected" and st["mocap_age_s"] > 0.2
+        server.release.set()  # the Axis software goes away
+        st = wait_until(lambda: (x := s.state())["live"]["state"] != "connected" and x, 10, "the drop")
+        assert st["strategy"] == "TS0" and not st["estop"]
+    finally:
+        server.release.set()
+        s.close()
+
+
+def test_bad_live_address_is_refused_clearly():
+    p = subprocess.run(
+        [sys.executable, "-m", "app.cli", "serve", "--mocap", "axis:localhost", "--port", str(free_port())],
+        cwd=REPO, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert "axis:HOST:PORT" in p.stderr and "Traceback" not in p.stderr
