@@ -33,6 +33,7 @@ class SceneInfo:
     geom_bodyid: np.ndarray
     geom_pos: np.ndarray  # in the body frame
     geom_quat: np.ndarray  # w x y z, in the body frame
+    body_names: tuple[str, ...]  # MuJoCo bodies = URDF links (meshes are looked up by name)
     has_replay: bool
     mu_position: float
     robot: str
@@ -92,6 +93,7 @@ def _child(cfg: ServeConfig, commands: mp.Queue, snapshots, ready) -> None:
                 m.geom_bodyid.copy(),
                 m.geom_pos.copy(),
                 m.geom_quat.copy(),
+                tuple(m.body(i).name for i in range(m.nbody)),
                 svc.replay is not None,
                 svc.ctl.config.mu_position,
                 svc.desc.name,

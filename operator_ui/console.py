@@ -21,6 +21,7 @@ from app.service import Snapshot
 from app.service_process import ServiceProcess
 from lta_control.teleop.hand_code import STRATEGY_CODES
 from mocap_adapters.virtual_hands import RIGHT_HOME
+from operator_ui.robot_meshes import body_meshes
 
 # Scene legend: red ball = CoM projection, blue square = CoP, yellow = support polygon,
 # translucent red = halted feet, axes = EE target.
@@ -122,11 +123,22 @@ class Console:
         s.add_grid("/floor", width=6.0, height=6.0, cell_size=0.25)
         info = self.service.scene
         self._hand_p = RIGHT_HOME.copy()
-        # One mesh per MuJoCo body (its primitive geoms merged in the body frame): the
-        # browser then gets ~20 pose updates per redraw instead of two per geom.
+        # One mesh per MuJoCo body, in the body frame: the URDF's visual meshes where they
+        # load (merged, decimated: robot_meshes), else the body's primitive geoms merged.
+        # The browser then gets ~25 pose updates per redraw instead of one per geom.
+        try:
+            meshes, problems = body_meshes(info.robot, list(info.body_names))
+        except Exception as exc:  # never let drawing stop the console: primitives instead
+            meshes, problems = {}, [f"robot meshes: {type(exc).__name__}: {exc}"]
+        for msg in problems:
+            print(f"lta-console: mesh skipped, drawn from primitives: {msg}", flush=True)
+        self.mesh_bodies = len(meshes)
         parts: dict[int, list[trimesh.Trimesh]] = {}
         colours: dict[int, tuple[int, int, int]] = {}
         for g in range(len(info.geom_type)):
+            b = int(info.geom_bodyid[g])
+            if b in meshes:
+                continue
             mesh = _primitive(int(info.geom_type[g]), info.geom_size[g])
             if mesh is None:
                 continue
@@ -134,12 +146,14 @@ class Console:
             T[:3, :3] = trimesh.transformations.quaternion_matrix(info.geom_quat[g])[:3, :3]
             T[:3, 3] = info.geom_pos[g]
             mesh.apply_transform(T)
-            b = int(info.geom_bodyid[g])
             parts.setdefault(b, []).append(mesh)
             colours.setdefault(b, tuple(int(255 * c) for c in info.geom_rgba[g][:3]))
         self._bodies: list[tuple[int, viser.SceneNodeHandle]] = []
-        for b, meshes in parts.items():
-            merged = trimesh.util.concatenate(meshes)
+        for b, bm in meshes.items():
+            h = s.add_mesh_simple(f"/robot/b{b}", bm.vertices, bm.faces, color=bm.rgb, **_NO_SHADOW)
+            self._bodies.append((b, h))
+        for b, prims in parts.items():
+            merged = trimesh.util.concatenate(prims)
             h = s.add_mesh_simple(
                 f"/robot/b{b}", merged.vertices, merged.faces, color=colours[b], **_NO_SHADOW
             )

@@ -83,17 +83,23 @@ class RobotRecipe:
 
 
 def process_urdf(
-    recipe: RobotRecipe,
+    recipe: RobotRecipe, keep_visuals: bool = False
 ) -> tuple[Urdf, dict[str, str], dict[str, tuple[float, float, float]], float]:
-    """Repaired URDF with added frames; per foot key its frame and sphere centre (foot link axes); radius."""
+    """Repaired URDF with added frames; per foot key its frame and sphere centre (foot link axes); radius.
+
+    ``keep_visuals``: keep the visual meshes (for drawing, :mod:`robots.visuals`); the
+    kinematic and MuJoCo models are built without them.
+    """
     urdf = Urdf.from_file(model_file(recipe.urdf))
     urdf.strip_tags()
-    urdf.drop_mesh_visuals()
+    if not keep_visuals:
+        urdf.drop_mesh_visuals()
     urdf.remove_dummy_root()
     for m in recipe.mounts:
         other = Urdf.from_file(model_file(m.urdf))
         other.strip_tags()
-        other.drop_mesh_visuals()
+        if not keep_visuals:
+            other.drop_mesh_visuals()
         other.remove_dummy_root()
         urdf.attach(other, m.parent, m.joint_name, m.xyz, m.rpy, m.prefix)
     urdf.absorb_inertial_leaves()

@@ -141,6 +141,15 @@ def test_page_renders_the_robot(served, browser):
     assert served.state()["strategy"] == "TS0"
     out = os.environ.get("LTA_SCREENSHOT")  # `make screenshot` -> docs/console.png for the README
     if out:
+        # the scene fades in while the meshes arrive: save once two frames 1 s apart agree
+        last = [None]
+
+        def settled() -> bool:
+            img = iio.imread(io.BytesIO(browser.get_screenshot_as_png()))[:, :, :3].astype(float)
+            prev, last[0] = last[0], img
+            return prev is not None and float(np.abs(img - prev).mean()) < 0.5
+
+        wait_until(settled, 60, "a settled scene", every=1.0)
         Path(out).parent.mkdir(parents=True, exist_ok=True)
         browser.save_screenshot(out)
 
