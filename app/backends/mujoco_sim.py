@@ -70,6 +70,7 @@ class MujocoSim:
         self._touch_adr = np.array([m.sensor_adr[i] for i in touch])
         self.contact_threshold = contact_threshold_n
         self.tau = np.zeros(len(names))
+        self._R = np.empty(9)
         self._pin_q = np.zeros(7 + len(names))
         self.set_state(q0_pin)
 
@@ -107,17 +108,18 @@ class MujocoSim:
     def state(self) -> MeasuredState:
         d = self.data
         fq, fv = self._free_q, self._free_v
-        w, x, y, z = d.qpos[fq + 3 : fq + 7]
-        R = np.empty(9)
-        mujoco.mju_quat2Mat(R, d.qpos[fq + 3 : fq + 7])
+        qpos, qvel = d.qpos, d.qvel
+        quat = qpos[fq + 3 : fq + 7]
+        R = self._R
+        mujoco.mju_quat2Mat(R, quat)
         return MeasuredState(
-            t=self.time,
-            base_pos=d.qpos[fq : fq + 3].copy(),
-            base_quat=np.array([x, y, z, w]),
-            base_lin_vel=d.qvel[fv : fv + 3].copy(),  # world frame for a free joint
-            base_ang_vel=R.reshape(3, 3) @ d.qvel[fv + 3 : fv + 6],  # body -> world
-            q=d.qpos[self._jq].copy(),
-            dq=d.qvel[self._jv].copy(),
+            t=float(d.time),
+            base_pos=qpos[fq : fq + 3].copy(),
+            base_quat=quat[[1, 2, 3, 0]],  # w x y z -> x y z w (a copy)
+            base_lin_vel=qvel[fv : fv + 3].copy(),  # world frame for a free joint
+            base_ang_vel=R.reshape(3, 3) @ qvel[fv + 3 : fv + 6],  # body -> world
+            q=qpos[self._jq],  # fancy indexing: copies
+            dq=qvel[self._jv],
             foot_contact=d.sensordata[self._touch_adr] > self.contact_threshold,
         )
 
@@ -127,12 +129,13 @@ class MujocoSim:
 
     def pin_configuration(self) -> np.ndarray:
         """[base xyz, quat xyzw, joints in desc.joints order] of the simulated robot."""
-        d, fq, out = self.data, self._free_q, self._pin_q
-        out[0:3] = d.qpos[fq : fq + 3]
-        w, x, y, z = d.qpos[fq + 3 : fq + 7]
-        out[3:7] = (x, y, z, w)
-        out[7:] = d.qpos[self._jq]
-        return out.copy()
+        qpos, fq = self.data.qpos, self._free_q
+        out = np.empty_like(self._pin_q)
+        out[0:3] = qpos[fq : fq + 3]
+        out[3:6] = qpos[fq + 4 : fq + 7]
+        out[6] = qpos[fq + 3]
+        out[7:] = qpos[self._jq]
+        return out
 
     def joint_positions(self) -> np.ndarray:
         return self.data.qpos[self._jq].copy()

@@ -409,10 +409,14 @@ class TeleopController:
         q[:3], q[3:7] = m.base_pos, m.base_quat
         q[self.frames.iq] = m.q
         model, data = self.kin.model, self._meas_data
-        pin.framesForwardKinematics(model, data, q)
-        oMf = data.oMf
-        self.measured_feet = {k: oMf[fid].translation.copy() for k, fid in self.frames.feet.items()}
+        # centerOfMass runs the forward kinematics; then only the frames used are placed
+        # (feet here, the EE for UIs reading _meas_data): the model has ~80 frames.
         self.measured_com = pin.centerOfMass(model, data, q, False).copy()
+        upd = pin.updateFramePlacement
+        self.measured_feet = {
+            k: upd(model, data, fid).translation.copy() for k, fid in self.frames.feet.items()
+        }
+        upd(model, data, self.frames.ee)
         if self.config.halt_feet_at_measured:
             # A halted foot is where the robot's foot really is: the lock follows the
             # measured foot (rolling of the sphere, PD lag), so the IK solves the legs
