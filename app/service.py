@@ -67,9 +67,12 @@ class ServeConfig:
     status_port: int | None = None
     duration_s: float | None = None
     publish_every: int = 16  # ticks between snapshots: 500 / 16 = 31 Hz
-    #: The last this-many seconds before each deadline are waited out by spinning, not
-    #: sleeping: a sleeping vCPU wakes ~100 µs late (median, measured on the 2-core VM).
-    spin_s: float = 0.0003
+    #: Each tick's slack is waited out by sleeping ``rest_s`` and spinning the rest. A vCPU
+    #: that halts for the whole slack (~1.2 ms) wakes ~100 µs late and then runs the
+    #: next tick ~40 % slower (cold caches; measured on the 2-core VM: work median 725 vs
+    #: 525 µs); a short rest keeps it in the guest's halt-polling, and under SCHED_FIFO
+    #: the loop must leave the CPU ≥ 5 % of the time (the kernel's RT throttling).
+    rest_s: float = 0.00015
     #: Pin the loop process to the last CPU and the console to the others (≥ 2 CPUs).
     pin_cpus: bool = True
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
@@ -384,7 +387,7 @@ class ControlService:
 
     def _run(self) -> None:
         dt = self.cfg.teleop.dt
-        spin = self.cfg.spin_s
+        rest = self.cfg.rest_s
         self._published_tick = 0
         t = 0.0
         wall0 = time.perf_counter()
@@ -430,8 +433,8 @@ class ControlService:
                 if now - deadline > 0.05:  # far behind (debugger, suspend): resynchronise
                     deadline = now
             else:
-                if deadline - now > spin:
-                    time.sleep(deadline - now - spin)
+                if deadline - now > rest + 0.0002:  # never sleep across the deadline
+                    time.sleep(rest)
                 while time.perf_counter() < deadline:
                     pass
             if self.cfg.duration_s is not None and time.perf_counter() - wall0 >= self.cfg.duration_s:

@@ -113,6 +113,7 @@ class TeleopController:
         self.measured: MeasuredState | None = None
         self.walk_crawl: StaticCrawl | None = None  # crawl_step's planner (no operator)
         self._foot_orientation = True
+        self._hold_tick = False  # skip the solve this tick (a strategy was just built)
         self._poly_tick = 0
         self.measured_feet: dict[str, np.ndarray] | None = None
         self.measured_com: np.ndarray | None = None
@@ -346,7 +347,9 @@ class TeleopController:
             return own
         dq = np.zeros(self.kin.nv)
         self.com_residual = None
-        if self.strategy.solves:
+        solves = self.strategy.solves and not self._hold_tick
+        self._hold_tick = False
+        if solves:
             ts = time.perf_counter()
             try:
                 dq = self.ik.solve()
@@ -364,7 +367,7 @@ class TeleopController:
         self.dq = dq
         stance_fids = [self.frames.feet[k] for k in self.stance]
         tau = self.feedforward.torques(self.q, stance_fids)
-        if self.strategy.solves:
+        if solves:
             self.q = self.kin.integrate(self.q, dq, self.config.dt)
         self._move_gripper()
         cmd = JointCommand(
@@ -484,6 +487,10 @@ class TeleopController:
         if not self.wbc:
             self._direct_lock(new)
         new.update(hand)
+        # Building a strategy's problem costs ~0.5-1 ms; that tick holds (dq = 0, as TS0
+        # does) and the first solve runs on the next one, so the switch tick stays inside
+        # the 2 ms deadline. A 2 ms pause at a switch that the 0.25 s debounce precedes.
+        self._hold_tick = True
 
     def _direct_setup(self, s: Strategy) -> None:
         self.ik.clear()
