@@ -43,7 +43,7 @@ def _key(robot: str, files: list[Path], max_faces: int) -> str:
 
 
 def body_meshes(
-    robot: str, body_names: list[str], max_faces: int = 3000
+    robot: str, body_names: list[str], max_faces: int = 1500
 ) -> tuple[dict[int, BodyMesh], list[str]]:
     """Per MuJoCo body index (``body_names[i]`` = URDF link name) its merged, decimated visual mesh.
 

@@ -108,6 +108,19 @@ def browser(served) -> Iterator[webdriver.Chrome]:
     d.quit()
 
 
+def type_into(d: webdriver.Chrome, field, text: str) -> None:
+    """Type into a (React-controlled) input from the page: set its value with the native
+    setter and dispatch the ``input`` event its handler listens to. Selenium's
+    ``send_keys`` waits on rendered frames per key, like its mouse (see :func:`click`)."""
+    d.execute_script(
+        "const el = arguments[0];"
+        "Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, 'value').set.call(el, arguments[1]);"
+        "el.dispatchEvent(new Event('input', {bubbles: true}));",
+        field,
+        text,
+    )
+
+
 def click(d: webdriver.Chrome, text: str) -> None:
     """Click the visible button whose label contains ``text``.
 
@@ -236,7 +249,7 @@ def test_view_only_browser_cannot_command_until_it_enters_the_token():
         assert st["estop"], "a view-only browser released the e-stop"
         token_input = "//label[contains(., 'token')]/following::input[1]"
         field = wait_until(lambda: d.find_elements(By.XPATH, token_input), 20, "the token field")[0]
-        field.send_keys("s3cret")
+        type_into(d, field, "s3cret")
         click(d, "Unlock")
         wait_until(lambda: d.execute_script("return document.body.innerText.includes('commands enabled')"),
                    20, "the unlock to be acknowledged")  # fmt: skip

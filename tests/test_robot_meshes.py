@@ -30,7 +30,7 @@ def test_every_visual_mesh_belongs_to_a_simulated_body(robot: str) -> None:
 def test_b1_meshes_are_decimated_cached_and_keep_their_size(tmp_path, monkeypatch) -> None:
     monkeypatch.setattr(rm, "_CACHE", tmp_path)
     names = _bodies("b1_z1")
-    built, problems = rm.body_meshes("b1_z1", names, max_faces=2500)
+    built, problems = rm.body_meshes("b1_z1", names, max_faces=1500)
     assert problems == []
     assert len(built) == 22  # every link with a visual: trunk, 12 leg links, Z1 links, gripper
     trunk = built[names.index("trunk")]
@@ -39,7 +39,7 @@ def test_b1_meshes_are_decimated_cached_and_keep_their_size(tmp_path, monkeypatc
     assert len(trunk.faces) < 20_000
     assert sum(len(b.faces) for b in built.values()) < 150_000  # from ~1 M in the .dae files
     assert list(tmp_path.glob("b1_z1-*.npz"))
-    cached, _ = rm.body_meshes("b1_z1", names, max_faces=2500)
+    cached, _ = rm.body_meshes("b1_z1", names, max_faces=1500)
     assert cached.keys() == built.keys()
     assert all(np.array_equal(cached[b].faces, built[b].faces) for b in built)
 
