@@ -265,9 +265,13 @@ class ControlService:
             raise ServiceError(f"--mocap axis:HOST:PORT: cannot read host and port from {spec!r}")
         path = Path(template) if template else DEFAULT_LIVE_TEMPLATE
         try:
-            return AxisLiveSource(host, int(port), path).start()
+            clip = load_bvh(path)
         except (BvhError, OSError, ValueError) as exc:
             raise ServiceError(f"mocap template {path}: {exc}") from exc
+        reason = check_drivable(clip)
+        if reason is not None:
+            raise ServiceError(f"mocap template {path}: {reason}")
+        return AxisLiveSource(host, int(port), clip).start()
 
     def _load_replay(self, path: Path) -> BvhReplaySource:
         clip = load_bvh(path)

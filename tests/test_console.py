@@ -352,10 +352,18 @@ def test_live_suit_stream_drives_the_robot_and_a_stalled_or_dropped_stream_holds
         s.close()
 
 
-def test_bad_live_address_is_refused_clearly():
+def test_bad_live_address_or_template_is_refused_clearly():
     p = subprocess.run(
         [sys.executable, "-m", "app.cli", "serve", "--mocap", "axis:localhost", "--port", str(free_port())],
         cwd=REPO, capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert p.returncode == 2, p.stdout + p.stderr
     assert "axis:HOST:PORT" in p.stderr and "Traceback" not in p.stderr
+    hand_only = REPO.parent / "shared" / "mocap" / "manipnet_teapot3_rightHand.bvh"  # no hips
+    p = subprocess.run(
+        [sys.executable, "-m", "app.cli", "serve", "--mocap", "axis:127.0.0.1:7001",
+         "--mocap-template", str(hand_only), "--port", str(free_port())],
+        cwd=REPO, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert f"mocap template {hand_only}" in p.stderr and "Traceback" not in p.stderr
