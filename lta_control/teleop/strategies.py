@@ -358,6 +358,20 @@ class Foot(Strategy):
         self.com_goal = np.array([feet[k][:2] for k in c.all_feet]).mean(axis=0)
 
 
+def _hand_velocity(
+    c: TeleopController, hand_map: RelativePoseMap, hand: HandPose
+) -> tuple[np.ndarray, float]:
+    """TS4's command from the right hand's offset since its anchor: (v_xy (m/s, base-yaw
+    frame), ω_z (rad/s)), the position offset past ``ts4_deadband`` times the TS4 gains."""
+    cfg = c.config
+    dp, dw = hand_map.displacement(hand)
+    R = yaw_rotation(c.kin.placement(c.frames.base).rotation)
+    off = (R.T @ dp)[:2]
+    n = math.hypot(float(off[0]), float(off[1]))
+    off = off * max(0.0, n - cfg.ts4_deadband) / n if n > 1e-9 else off
+    return cfg.ts4_velocity_gain * off, cfg.ts4_yaw_gain * float(dw[2])
+
+
 class Crawl(Strategy):
     """TS4: static crawl; body velocity from the right hand's offset; EE locked locally to the base."""
 
@@ -386,7 +400,6 @@ class Crawl(Strategy):
 
     def update(self, hand: HandPose | None) -> None:
         c = self.ctl
-        cfg = c.config
         if hand is not None:
             self.hand = hand
         if self.finishing:
@@ -394,13 +407,7 @@ class Crawl(Strategy):
                 return
             v, wz = self.v_body, self.yaw_rate  # finish the step at the speed it started with
         else:
-            dp, dw = self.map.displacement(self.hand)
-            R = yaw_rotation(c.kin.placement(c.frames.base).rotation)
-            off = (R.T @ dp)[:2]
-            n = math.hypot(float(off[0]), float(off[1]))
-            off = off * max(0.0, n - cfg.ts4_deadband) / n if n > 1e-9 else off
-            v = cfg.ts4_velocity_gain * off
-            wz = cfg.ts4_yaw_gain * float(dw[2])
+            v, wz = _hand_velocity(c, self.map, self.hand)
             self.v_body, self.yaw_rate = v, wz
         c.crawl_tick(self.crawl, v, wz)
         c.velocity_command = np.array([v[0], v[1], wz])
@@ -443,19 +450,13 @@ class GaitWalk(Strategy):
 
     def update(self, hand: HandPose | None) -> None:
         c = self.ctl
-        cfg = c.config
         w = c.walker
         if hand is not None:
             self.hand = hand
         if self.finishing:
             v, wz, gait = np.zeros(2), 0.0, Gait.stand
         else:
-            dp, dw = self.map.displacement(self.hand)
-            R = yaw_rotation(c.kin.placement(c.frames.base).rotation)
-            off = (R.T @ dp)[:2]
-            n = math.hypot(float(off[0]), float(off[1]))
-            off = off * max(0.0, n - cfg.ts4_deadband) / n if n > 1e-9 else off
-            v, wz, gait = cfg.ts4_velocity_gain * off, cfg.ts4_yaw_gain * float(dw[2]), self.gait
+            (v, wz), gait = _hand_velocity(c, self.map, self.hand), self.gait
         m = c.measured
         if m is not None:
             state = WalkerState(m.base_pos, m.base_quat, m.base_lin_vel, m.base_ang_vel)
