@@ -26,6 +26,9 @@ from mocap_adapters.bvh_source import BvhReplaySource
 from mocap_adapters.skeleton import check_drivable
 from robots import registry
 
+#: Ticks whose mocap frames are sampled in one vectorised call (0.5 s of clip at 500 Hz).
+_BLOCK = 250
+
 
 class ReplayError(Exception):
     """The clip cannot drive the robot (message says why, naming the file)."""
@@ -107,10 +110,14 @@ def run_replay(
     valid: list[bool] = []
     try:
         wall0 = time.perf_counter()
+        block: list[OperatorFrame] = []
         for i in range(n_ticks):
             t = i * dt
-            tm = t * cfg.speed
-            frame: OperatorFrame | None = source.frame_at(tm) if tm <= source.duration else None
+            if i % _BLOCK == 0:  # the clip's frames for the next block of ticks, vectorised
+                ticks = np.arange(i, min(i + _BLOCK, n_ticks)) * dt * cfg.speed
+                block = source.frames_at(ticks[ticks <= source.duration])
+            k = i % _BLOCK
+            frame: OperatorFrame | None = block[k] if k < len(block) else None
             if frame is not None:
                 valid.append(frame.valid)
             cmd = ctl.step(t, frame, sim.state())

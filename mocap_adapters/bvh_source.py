@@ -74,6 +74,26 @@ def _interpolate(Ra: np.ndarray, Rb: np.ndarray, w: float) -> np.ndarray:
     return Ra @ pin.exp3(w * pin.log3(Ra.T @ Rb))
 
 
+def _exp3(v: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of rotation vectors v (..., 3), rad (Rodrigues)."""
+    th2 = np.einsum("...i,...i->...", v, v)
+    th = np.sqrt(th2)
+    small = th2 < 1e-12
+    safe = np.where(small, 1.0, th)
+    # sin(θ)/θ and (1 - cos θ)/θ², with their Taylor series near 0
+    a = np.where(small, 1.0 - th2 / 6.0, np.sin(safe) / safe)
+    b = np.where(small, 0.5 - th2 / 24.0, (1.0 - np.cos(safe)) / (safe * safe))
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    K = np.zeros((*v.shape, 3))
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -z, y, -x
+    K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = z, -y, x
+    R = a[..., None, None] * K + b[..., None, None] * (K @ K)
+    R[..., 0, 0] += 1.0
+    R[..., 1, 1] += 1.0
+    R[..., 2, 2] += 1.0
+    return R
+
+
 def _mirror_hand(h: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray] | None:
     """Reflect (positions (F, 3), rotations (F, 3, 3)) across the sagittal plane: p -> M p, R -> M R M."""
     return None if h is None else (h[0] @ _M, _M @ h[1] @ _M)
@@ -228,6 +248,63 @@ class BvhReplaySource:
         if abs(f - round(f)) < 1e-6:
             f = float(round(f))
         return self._sample(f, t)
+
+    def frames_at(self, times: np.ndarray) -> list[OperatorFrame]:
+        """:meth:`frame_at` for many times at once (s), vectorised; same values to ~1e-15.
+
+        The replay loop samples its clip in blocks of ticks with this: one sample costs
+        ~1 µs here against ~15-25 µs through :meth:`frame_at` (Python and pinocchio call
+        overhead per tick). Frames of one call share arrays: read them, do not write.
+        """
+        t = np.asarray(times, dtype=float).reshape(-1)
+        if not np.all(np.isfinite(t)):
+            bad = t[~np.isfinite(t)][0]
+            raise ValueError(f"t must be a finite number of seconds, got {bad!r}")
+        n = self._n
+        t = np.clip(t, 0.0, self._duration)
+        f = t / self.frame_time
+        r = np.round(f)
+        f = np.where(np.abs(f - r) < 1e-6, r, f)
+        i0 = np.minimum(np.floor(f).astype(np.intp), n - 1)
+        a = f - i0
+        i1 = np.where(a > 0.0, np.minimum(i0 + 1, n - 1), i0)
+        valid = self.valid[i0] & self.valid[i1]
+        fa, fb = self._prev_valid[i0], self._next_valid[i1]
+        fa = np.where(fa < 0, fb, fa)
+        fb = np.where(fb >= n, fa, fb)
+        same = fa == fb
+        w = np.where(same, 0.0, np.clip((f - fa) / np.where(same, 1, fb - fa), 0.0, 1.0))
+        la, lb = self._lin[fa], self._lin[fb]
+        x = la + w[:, None] * (lb - la)
+        still = w == 0.0
+        x[still] = la[still]  # exact copies (0 · (NaN - NaN) would not be)
+        rot = self._rot[fa].copy()  # (T, K, 3, 3); rows with w == 0 are final
+        step = ~still & (fb == fa + 1)
+        if np.any(step):
+            rot[step] = rot[step] @ _exp3(w[step, None, None] * self._omega[fa[step]])
+        for j in np.flatnonzero(~still & ~step):  # across a gap of invalid frames: rare
+            rot[j] = [
+                _interpolate(Ra, Rb, w[j]) for Ra, Rb in zip(self._rot[fa[j]], self._rot[fb[j]], strict=True)
+            ]
+        sl, ri = self._lin_slices, self._rot_index
+        rp, lp = sl["right_pos"], sl["left_pos"]
+        rk, lk, kh = ri.get("right"), ri.get("left"), ri.get("head")
+        rf, lf = sl["right_flex"], sl["left_flex"]
+        out = []
+        for j, (tj, vj) in enumerate(zip(t.tolist(), valid.tolist(), strict=True)):
+            xj, Rj = x[j], rot[j]
+            out.append(
+                OperatorFrame(
+                    t=tj,
+                    right_hand=None if rp is None or rk is None else HandPose(xj[rp], Rj[rk]),
+                    left_hand=None if lp is None or lk is None else HandPose(xj[lp], Rj[lk]),
+                    head_rotation=None if kh is None else Rj[kh],
+                    right_flexion=None if rf is None else xj[rf],
+                    left_flexion=None if lf is None else xj[lf],
+                    valid=vj,
+                )
+            )
+        return out
 
     def _sample(self, f: float, t: float) -> OperatorFrame:
         n = self._n

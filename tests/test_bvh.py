@@ -266,6 +266,41 @@ def test_frame_at_interpolates_between_frames(pn_source: BvhReplaySource) -> Non
     np.testing.assert_allclose(end.left_hand.position, pn_source.frame(1099).left_hand.position)
 
 
+def _assert_same_frames(a: list, b: list) -> None:
+    assert len(a) == len(b)
+    for fa, fb in zip(a, b, strict=True):
+        assert fa.t == fb.t and fa.valid == fb.valid
+        for attr in ("right_flexion", "left_flexion", "head_rotation"):
+            x, y = getattr(fa, attr), getattr(fb, attr)
+            assert (x is None) == (y is None)
+            if x is not None:
+                np.testing.assert_allclose(x, y, atol=1e-12, equal_nan=True)
+        for attr in ("right_hand", "left_hand"):
+            x, y = getattr(fa, attr), getattr(fb, attr)
+            assert (x is None) == (y is None)
+            if x is not None:
+                np.testing.assert_allclose(x.position, y.position, atol=1e-12)
+                np.testing.assert_allclose(x.rotation, y.rotation, atol=1e-12)
+
+
+@pytest.mark.parametrize("mirror", [False, True], ids=["right", "mirror"])
+def test_frames_at_equals_frame_at(pn_source: BvhReplaySource, mirror: bool) -> None:
+    """The replay loop's vectorised block sampling gives frame_at's values, clamping included."""
+    src = BvhReplaySource(pn_source.clip, mirror=mirror) if mirror else pn_source
+    rng = np.random.default_rng(3)
+    times = np.concatenate(
+        [
+            [-1.0, 0.0, src.duration, src.duration + 5.0],
+            np.arange(0.0, 0.5, 0.002),
+            rng.uniform(0, src.duration, 300),
+        ]
+    )
+    times = np.concatenate([times, np.arange(0, 40) * src.frame_time])  # exact frame times (w = 0)
+    _assert_same_frames(src.frames_at(times), [src.frame_at(t) for t in times])
+    with pytest.raises(ValueError, match="finite"):
+        src.frames_at(np.array([0.0, np.nan]))
+
+
 # ------------------------------------------------------------ broken files
 def _mini_bvh(frames: list[str] | None = None, declared: int | None = None) -> str:
     """A small body BVH with quirks of real files: blank line after MOTION, tabs, trailing spaces."""
@@ -434,6 +469,8 @@ def test_bad_motion_line_is_counted_and_skipped(tmp_path: Path, bad: str) -> Non
         not src.frame_at(1.5 * dt).valid and not src.frame_at(2.5 * dt).valid and src.frame_at(0.5 * dt).valid
     )
     # the invalid frame is bridged by its valid neighbours: right hand angle 10 deg/frame
+    times = np.arange(0.0, 4.0, 0.125) * dt  # across the gap: the slow path of frames_at
+    _assert_same_frames(src.frames_at(times), [src.frame_at(t) for t in times])
     f2 = src.frame(2)
     assert np.isfinite(f2.right_hand.position).all()
     assert rotation_angle(f2.right_hand.rotation) == pytest.approx(np.deg2rad(20.0), abs=1e-9)
