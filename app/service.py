@@ -9,6 +9,7 @@ ticks that readers take without blocking it.
 
 from __future__ import annotations
 
+import collections
 import queue
 import threading
 import time
@@ -70,11 +71,14 @@ class ServeConfig:
     #: Each tick's slack is waited out by sleeping ``rest_s`` and spinning the rest. A vCPU
     #: that halts for the whole slack (~1.2 ms) wakes ~100 µs late and then runs the
     #: next tick ~40 % slower (cold caches; measured on the 2-core VM: work median 725 vs
-    #: 525 µs); a short rest keeps it in the guest's halt-polling, and under SCHED_FIFO
-    #: the loop must leave the CPU ≥ 5 % of the time (the kernel's RT throttling).
+    #: 525 µs). Under SCHED_FIFO the loop must still leave the CPU ≥ 5 % of the time
+    #: (the kernel's RT throttling), hence a short rest rather than none.
     rest_s: float = 0.00015
     #: Pin the loop process to the last CPU and the console to the others (≥ 2 CPUs).
     pin_cpus: bool = True
+    #: With a CPU of its own, keep it busy during the loop's rests with a SCHED_IDLE
+    #: spinner process so the vCPU never halts (app.idle_filler).
+    idle_filler: bool = True
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
 
 
@@ -205,6 +209,10 @@ class ControlService:
         self._late_hist = np.zeros(_BINS, dtype=np.int64)
         self._work_max = 0.0
         self._late_max = 0.0
+        # The last missed deadlines: (loop time s, wake-up lateness µs, work µs wall,
+        # work µs of this thread's CPU time). Wall ≫ CPU means the thread was not running
+        # (preempted, or the VM's vCPU taken by the host); wall ≈ CPU means it ran slowly.
+        self._misses: collections.deque[tuple[float, float, float, float]] = collections.deque(maxlen=64)
         self._publish()
 
     # -- commands (any thread) ----------------------------------------------------------
@@ -230,6 +238,10 @@ class ControlService:
         return {
             "work_us": stats(self._work_hist, self._work_max),
             "late_us": stats(self._late_hist, self._late_max),
+            "recent_misses": [
+                {"t": round(t, 3), "late_us": round(late), "work_us": round(w), "work_cpu_us": round(c)}
+                for t, late, w, c in self._misses
+            ],
         }
 
     def snapshot(self) -> Snapshot:
@@ -397,8 +409,10 @@ class ControlService:
         wall0 = time.perf_counter()
         deadline = wall0
         self._rate_t0, self._rate_n = wall0, 0
+        cpu_clock = time.thread_time
         while not self._stop.is_set():
             t_start = time.perf_counter()
+            c_start = cpu_clock()
             late = (t_start - deadline) * 1e6
             self._late_hist[min(max(int(late * 0.1), 0), _BINS - 1)] += 1
             if late > self._late_max:
@@ -417,6 +431,7 @@ class ControlService:
                 self._hold = None
             t += dt
             work = (time.perf_counter() - t_start) * 1e6
+            work_cpu = (cpu_clock() - c_start) * 1e6
             self._work_hist[min(int(work * 0.1), _BINS - 1)] += 1
             if work > self._work_max:
                 self._work_max = work
@@ -434,6 +449,7 @@ class ControlService:
             now = time.perf_counter()
             if now > deadline:
                 self.deadline_misses += 1
+                self._misses.append((t, late, work, work_cpu))
                 if now - deadline > 0.05:  # far behind (debugger, suspend): resynchronise
                     deadline = now
             else:

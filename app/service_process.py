@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app import idle_filler
 from app.service import TUNABLE, ControlService, ServeConfig, ServiceError, Snapshot
 
 
@@ -70,13 +71,24 @@ def _loop_cpus() -> tuple[set[int], set[int]] | None:
 
 
 def _child(cfg: ServeConfig, commands: mp.Queue, snapshots, ready) -> None:
-    scheduling = _realtime_priority()
     split = _loop_cpus() if cfg.pin_cpus else None
+    # Started before this process turns SCHED_FIFO, so it never inherits that policy.
+    filler = idle_filler.start(min(split[0])) if split is not None and cfg.idle_filler else None
+    try:
+        _serve(cfg, commands, snapshots, ready, split, filler is not None)
+    finally:
+        if filler is not None:
+            filler.kill()
+            filler.wait(1.0)
+
+
+def _serve(cfg: ServeConfig, commands: mp.Queue, snapshots, ready, split, filled: bool) -> None:
+    scheduling = _realtime_priority()
     if split is not None:
         # The loop gets a CPU of its own: the console's Python and a browser on the same
         # machine then never take it between two ticks (the parent pins itself to the rest).
         os.sched_setaffinity(0, split[0])
-        scheduling += f", CPU {min(split[0])}"
+        scheduling += f", CPU {min(split[0])}" + (", idle filler" if filled else "")
     try:
         svc = ControlService(cfg)
     except Exception as exc:  # reported to the parent, which exits non-zero

@@ -7,6 +7,12 @@ runs the real strategies, QP included, and the UI has motion to draw), once with
 browser and once with headless Debian Chromium connected, and reads its status endpoint:
 loop rate, missed 2 ms deadlines, per-tick work and wake-up lateness (median, p99,
 max, over the service's last 30000 ticks), and the console's redraw rate.
+
+Misses are also sorted by cause, over the service's last 64: ``descheduled`` (the
+tick's wall time exceeds the loop thread's CPU time by > 0.3 ms), ``slow`` (the tick
+used > 1.5 ms of CPU), ``carried`` (the tick woke > 0.5 ms late, behind an earlier
+stall). ``steal_ms`` is /proc/stat's steal time per CPU over the run: time the host
+gave our vCPU to something else (a VM's noise floor that no guest setting removes).
 """
 
 from __future__ import annotations
@@ -35,6 +41,37 @@ def _free_port() -> int:
 def _state(port: int) -> dict:
     with urllib.request.urlopen(f"http://127.0.0.1:{port}/state", timeout=5) as r:
         return json.loads(r.read())
+
+
+def _steal_ms() -> dict[str, float]:
+    """Per-CPU steal time (ms) from /proc/stat: time the host ran something else on our vCPU."""
+    out = {}
+    try:
+        hz = 100.0  # USER_HZ
+        for line in Path("/proc/stat").read_text().splitlines():
+            f = line.split()
+            if f[0].startswith("cpu") and f[0] != "cpu" and len(f) > 8:
+                out[f[0]] = int(f[8]) * 1000.0 / hz
+    except OSError:
+        pass
+    return out
+
+
+def _miss_causes(misses: list[dict]) -> dict[str, int]:
+    """Sort missed ticks: descheduled (wall work exceeds the thread's CPU time by > 0.3 ms:
+    the loop was not running), slow (it ran, > 1.5 ms of CPU), or carried (the tick woke
+    late after an earlier miss)."""
+    c = {"descheduled": 0, "slow": 0, "carried": 0, "other": 0}
+    for m in misses:
+        if m["work_us"] - m["work_cpu_us"] > 300:
+            c["descheduled"] += 1
+        elif m["work_cpu_us"] > 1500:
+            c["slow"] += 1
+        elif m["late_us"] > 500:
+            c["carried"] += 1
+        else:
+            c["other"] += 1
+    return c
 
 
 def run(seconds: float, robot: str, with_browser: bool, config: Path | None = None) -> dict:
@@ -75,18 +112,21 @@ def run(seconds: float, robot: str, with_browser: bool, config: Path | None = No
                     raise RuntimeError("the browser never connected")
                 time.sleep(0.1)
         a = _state(sport)
+        steal0 = _steal_ms()
         ui = []
         t0 = time.monotonic()
         while time.monotonic() - t0 < seconds:
             time.sleep(1.0)
             ui.append(_state(sport)["ui_hz"])
         b = _state(sport)
+        steal1 = _steal_ms()
     finally:
         if driver is not None:
             driver.quit()
         proc.send_signal(signal.SIGINT)
         proc.wait(10)
     ticks = b["ticks"] - a["ticks"]
+    recent = b["timing"].get("recent_misses", [])
     misses = b["deadline_misses"] - a["deadline_misses"]
     ui_sorted = sorted(ui[1:] or ui)
     return {
@@ -100,6 +140,9 @@ def run(seconds: float, robot: str, with_browser: bool, config: Path | None = No
         "ui_hz_min": ui_sorted[0],
         "timing": b["timing"],
         "clients": b["clients"],
+        # the service keeps its last 64 misses; causes over those of this run
+        "miss_causes": _miss_causes(recent[-min(misses, 64) :] if misses else []),
+        "steal_ms": {k: steal1[k] - v for k, v in steal0.items() if k in steal1},
     }
 
 
@@ -122,7 +165,8 @@ def main(argv: list[str] | None = None) -> int:
             f"misses {r['deadline_misses']}/{r['ticks']} ({100 * r['miss_fraction']:.3f} %)  "
             f"work med/p99/max {w['median']:.0f}/{w['p99']:.0f}/{w['max']:.0f} µs  "
             f"late med/p99 {late['median']:.0f}/{late['p99']:.0f} µs  "
-            f"UI {r['ui_hz_median']:.1f} Hz (min {r['ui_hz_min']:.1f})"
+            f"UI {r['ui_hz_median']:.1f} Hz (min {r['ui_hz_min']:.1f})  "
+            f"miss causes {r['miss_causes']}  steal {r['steal_ms']} ms"
         )
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
