@@ -318,14 +318,58 @@ def _children(pid: int) -> list[int]:
     return out
 
 
+def _cmdline(pid: int) -> str:
+    return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+
+
+def _control_and_filler(serve_pid: int) -> tuple[int, list[int]]:
+    loops = [k for k in _children(serve_pid) if "spawn_main" in _cmdline(k)]
+    assert len(loops) == 1, [_cmdline(k) for k in _children(serve_pid)]
+    return loops[0], [k for k in _children(loops[0]) if "app.idle_filler" in _cmdline(k)]
+
+
 def test_control_process_exits_when_the_console_process_is_killed():
-    """No orphaned real-time loop: SIGKILL the parent, its control process must stop."""
+    """No orphaned real-time loop: SIGKILL the parent, its control process must stop (and its filler)."""
     s = Served()
     kids = _children(s.proc.pid)
     assert kids, "serve has no child processes"
+    _, fillers = _control_and_filler(s.proc.pid)
     s.proc.kill()
     s.proc.wait(5)
-    wait_until(lambda: not any(Path(f"/proc/{k}").exists() for k in kids), 10, "the control process to exit")
+    gone = kids + fillers
+    wait_until(lambda: not any(Path(f"/proc/{k}").exists() for k in gone), 10, "the control process to exit")
+
+
+def test_idle_filler_shares_only_the_loops_cpu_and_a_stalled_loop_reports_its_misses():
+    """The SCHED_IDLE filler sits on the loop's own CPU; a loop stopped for 0.15 s (SIGSTOP,
+    as a host that takes the vCPU would) shows the stall in the status: a missed deadline
+    whose wake-up lateness is the stall, in ``timing.recent_misses``."""
+    s = Served()
+    try:
+        loop, fillers = _control_and_filler(s.proc.pid)
+        loop_cpus = os.sched_getaffinity(loop)
+        if len(os.sched_getaffinity(0)) >= 2:
+            assert len(loop_cpus) == 1 and len(fillers) == 1, (loop_cpus, fillers)
+            assert os.sched_getaffinity(fillers[0]) == loop_cpus
+            assert os.sched_getscheduler(fillers[0]) == os.SCHED_IDLE
+            assert "idle filler" in s.state()["scheduling"]  # the status says how the loop runs
+        else:  # one CPU: nothing to pin, no filler
+            assert fillers == []
+        before = s.state()
+        os.kill(loop, signal.SIGSTOP)
+        try:
+            time.sleep(0.15)  # the stimulus: a 150 ms stall of the loop process
+        finally:
+            os.kill(loop, signal.SIGCONT)
+        n0 = before["ticks"]
+        after = wait_until(lambda: (st := s.state())["ticks"] > n0 + 1000 and st, 20, "1000 more ticks")
+        assert after["deadline_misses"] > before["deadline_misses"]
+        late = [m["late_us"] for m in after["timing"]["recent_misses"]]
+        assert max(late) > 100_000, after["timing"]["recent_misses"]
+    finally:
+        s.close()
+    assert s.proc.returncode == 0
+    wait_until(lambda: not any(Path(f"/proc/{k}").exists() for k in fillers), 5, "the filler to exit")
 
 
 def test_live_suit_stream_drives_the_robot_and_a_stalled_or_dropped_stream_holds_it():
