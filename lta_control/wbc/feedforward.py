@@ -37,7 +37,11 @@ class GravityFeedForward:
         out in floats (3×3 Cramer): it runs every tick and numpy's solve costs ~10 µs
         of call overhead for a 3×3 system.
         """
-        r = (np.asarray(feet_xy, dtype=float) - com_xy).tolist()
+        cx, cy = float(com_xy[0]), float(com_xy[1])
+        return self._forces([(x - cx, y - cy) for x, y in np.asarray(feet_xy, dtype=float)[:, :2].tolist()])
+
+    def _forces(self, r: list[tuple[float, float]]) -> np.ndarray:
+        """:meth:`vertical_forces` from the feet's (x, y) offsets to the CoM (m), as floats."""
         mg = self._b[0]
         k = len(r)
         if k == 3:
@@ -50,11 +54,15 @@ class GravityFeedForward:
             f2 = mg * (a1 * b2 - a2 * b1) / det
             return np.array([f0, f1, f2])
         # M = A Aᵀ + εI (symmetric 3×3); y = M⁻¹ b, only its first column matters (b = mg e0).
-        sx = sum(x for x, _ in r)
-        sy = sum(y for _, y in r)
-        sxx = sum(x * x for x, _ in r) + 1e-9
-        syy = sum(y * y for _, y in r) + 1e-9
-        sxy = sum(x * y for x, y in r)
+        sx = sy = sxx = syy = sxy = 0.0
+        for x, y in r:  # one pass (five generator sums cost ~2 µs each)
+            sx += x
+            sy += y
+            sxx += x * x
+            syy += y * y
+            sxy += x * y
+        sxx += 1e-9
+        syy += 1e-9
         m00 = k + 1e-9
         c00 = sxx * syy - sxy * sxy
         c01 = -(sx * syy - sxy * sy)
@@ -72,8 +80,12 @@ class GravityFeedForward:
         g = pin.computeGeneralizedGravity(kin.model, self._data, q)
         if len(stance_fids) < 2:
             return g[6:].copy()
-        feet = np.array([kin.placement(fid).translation[:2] for fid in stance_fids])
-        f = self.vertical_forces(feet, kin.com[:2])
+        cx, cy, _ = kin.com.tolist()
+        r = []
+        for fid in stance_fids:
+            x, y, _ = kin.placement(fid).translation.tolist()
+            r.append((x - cx, y - cy))
+        f = self._forces(r)
         self.forces = f
         tau = g[6:].copy()
         for fid, fi in zip(stance_fids, f.tolist(), strict=True):

@@ -111,13 +111,13 @@ class WholeBodyIK:
         np.subtract(self._qlo, qj, out=lo)
         lo *= k
         np.maximum(lo, self._neg_vmax, out=lo)
+        # Outside the margin already (e.g. started there): allow motion back inside only.
+        # (lo > 0 exactly when q is below the margin; clamping at 0 keeps lo ≤ 0 ≤ hi.)
+        np.minimum(lo, 0.0, out=lo)
         np.subtract(self._qhi, qj, out=hi)
         hi *= k
         np.minimum(hi, self._vmax, out=hi)
-        # Outside the margin already (e.g. started there): allow motion back inside only.
-        np.minimum(lo, 0.0, out=lo, where=qj < self._qlo)
-        np.maximum(hi, 0.0, out=hi, where=qj > self._qhi)
-        np.minimum(lo, hi, out=lo)
+        np.maximum(hi, 0.0, out=hi)
 
     def solve(self) -> np.ndarray:
         """Solve at the configuration of the last ``kin.update``; returns q̇ (nv,).

@@ -243,6 +243,11 @@ class FramesOrientationTask(Task):
         w = np.asarray(axes_weights, dtype=float).reshape(3)
         self._rows = np.flatnonzero(w > 0.0) + 3
         self._w = w[self._rows - 3]
+        # Row selections as slices where contiguous (roll+pitch: 3:5): views, no copies.
+        r = self._rows
+        contiguous = r.size > 0 and np.array_equal(r, np.arange(r[0], r[-1] + 1))
+        self._jsel = slice(int(r[0]), int(r[-1]) + 1) if contiguous else r
+        self._esel = slice(int(r[0]) - 3, int(r[-1]) - 2) if contiguous else r - 3
         self._fids: dict[str, int] = {}
         self._R: dict[str, np.ndarray] = {}
         self._kin = kin
@@ -265,12 +270,13 @@ class FramesOrientationTask(Task):
         n = len(self._fids)
         if n == 0:
             return np.zeros((0, kin.nv)), np.zeros(0)
-        rows, m = self._rows, len(self._rows)
+        jsel, esel, m = self._jsel, self._esel, len(self._rows)
         A = np.empty((n * m, kin.nv))
         err = np.empty(n * m)
+        log3, R = pin.log3, self._R
         for i, (k, fid) in enumerate(self._fids.items()):
-            A[i * m : (i + 1) * m] = kin.jacobian(fid)[rows]
-            err[i * m : (i + 1) * m] = pin.log3(self._R[k] @ kin.placement(fid).rotation.T)[rows - 3]
+            A[i * m : (i + 1) * m] = kin.jacobian(fid)[jsel]
+            err[i * m : (i + 1) * m] = log3(R[k] @ kin.placement(fid).rotation.T)[esel]
         wt = self._tiled.get(n)
         if wt is None:
             wt = self._tiled[n] = np.tile(self._w, n)
