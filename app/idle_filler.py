@@ -20,26 +20,50 @@ CPU that the loop's spin-wait already keeps ~93 % busy). It exits when its paren
 from __future__ import annotations
 
 import os
-import subprocess
+import signal
 import sys
 
 
-def start(cpu: int) -> subprocess.Popen | None:
-    """Start the filler on ``cpu``; None where SCHED_IDLE or CPU affinity is unavailable."""
-    if not hasattr(os, "SCHED_IDLE") or not hasattr(os, "sched_setaffinity"):
+class Filler:
+    """Handle of a running filler process."""
+
+    def __init__(self, pid: int) -> None:
+        self.pid = pid
+
+    def stop(self) -> None:
+        try:
+            os.kill(self.pid, signal.SIGKILL)
+            os.waitpid(self.pid, 0)
+        except (ProcessLookupError, ChildProcessError):
+            pass
+
+
+def start(cpu: int) -> Filler | None:
+    """Start the filler on ``cpu``; None where SCHED_IDLE, affinity or posix_spawn is unavailable.
+
+    Spawned at SCHED_OTHER (posix_spawn's scheduler attribute: never at a SCHED_FIFO
+    parent's priority; glibc refuses SCHED_IDLE there) and pinned at once; the filler
+    lowers itself to SCHED_IDLE as its first action.
+    """
+    if not all(hasattr(os, a) for a in ("SCHED_IDLE", "sched_setaffinity", "posix_spawn")):
         return None
-    return subprocess.Popen(
-        [sys.executable, "-m", "app.idle_filler", str(cpu)],
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
+    try:
+        pid = os.posix_spawn(
+            sys.executable,
+            [sys.executable, "-m", "app.idle_filler", str(cpu)],
+            os.environ,
+            scheduler=(os.SCHED_OTHER, os.sched_param(0)),
+        )
+        os.sched_setaffinity(pid, {cpu})
+    except OSError:
+        return None
+    return Filler(pid)
 
 
 def main(argv: list[str]) -> int:
     cpu = int(argv[0])
     parent = os.getppid()
-    os.sched_setaffinity(0, {cpu})
+    os.sched_setaffinity(0, {cpu})  # also set by start(); here for a filler run by hand
     os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
     while os.getppid() == parent:
         for _ in range(200_000):  # ~5 ms of spinning between parent checks

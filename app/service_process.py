@@ -72,14 +72,13 @@ def _loop_cpus() -> tuple[set[int], set[int]] | None:
 
 def _child(cfg: ServeConfig, commands: mp.Queue, snapshots, ready) -> None:
     split = _loop_cpus() if cfg.pin_cpus else None
-    # Started before this process turns SCHED_FIFO, so it never inherits that policy.
+    # Spawned before this process turns SCHED_FIFO (and at SCHED_OTHER explicitly), pinned.
     filler = idle_filler.start(min(split[0])) if split is not None and cfg.idle_filler else None
     try:
         _serve(cfg, commands, snapshots, ready, split, filler is not None)
     finally:
         if filler is not None:
-            filler.kill()
-            filler.wait(1.0)
+            filler.stop()
 
 
 def _serve(cfg: ServeConfig, commands: mp.Queue, snapshots, ready, split, filled: bool) -> None:

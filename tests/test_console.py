@@ -363,8 +363,8 @@ def test_idle_filler_shares_only_the_loops_cpu_and_a_stalled_loop_reports_its_mi
         loop_cpus = os.sched_getaffinity(loop)
         if len(os.sched_getaffinity(0)) >= 2:
             assert len(loop_cpus) == 1 and len(fillers) == 1, (loop_cpus, fillers)
-            assert os.sched_getaffinity(fillers[0]) == loop_cpus
-            assert os.sched_getscheduler(fillers[0]) == os.SCHED_IDLE
+            assert os.sched_getaffinity(fillers[0]) == loop_cpus  # pinned by its spawner
+            wait_until(lambda: os.sched_getscheduler(fillers[0]) == os.SCHED_IDLE, 20, "SCHED_IDLE")
             assert "idle filler" in s.state()["scheduling"]  # the status says how the loop runs
         else:  # one CPU: nothing to pin, no filler
             assert fillers == []
