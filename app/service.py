@@ -210,9 +210,12 @@ class ControlService:
         self._work_max = 0.0
         self._late_max = 0.0
         # The last missed deadlines: (loop time s, wake-up lateness µs, work µs wall,
-        # work µs of this thread's CPU time). Wall ≫ CPU means the thread was not running
-        # (preempted, or the VM's vCPU taken by the host); wall ≈ CPU means it ran slowly.
-        self._misses: collections.deque[tuple[float, float, float, float]] = collections.deque(maxlen=64)
+        # work µs of this thread's CPU time, µs past the deadline when the tick ended).
+        # Wall ≫ CPU means the thread was not running (preempted, or the VM's vCPU taken
+        # by the host); wall ≈ CPU means it ran slowly.
+        self._misses: collections.deque[tuple[float, float, float, float, float]] = collections.deque(
+            maxlen=64
+        )
         self._publish()
 
     # -- commands (any thread) ----------------------------------------------------------
@@ -239,8 +242,14 @@ class ControlService:
             "work_us": stats(self._work_hist, self._work_max),
             "late_us": stats(self._late_hist, self._late_max),
             "recent_misses": [
-                {"t": round(t, 3), "late_us": round(late), "work_us": round(w), "work_cpu_us": round(c)}
-                for t, late, w, c in self._misses
+                {
+                    "t": round(t, 3),
+                    "late_us": round(late),
+                    "work_us": round(w),
+                    "work_cpu_us": round(c),
+                    "over_us": round(o),
+                }
+                for t, late, w, c, o in self._misses
             ],
         }
 
@@ -449,7 +458,7 @@ class ControlService:
             now = time.perf_counter()
             if now > deadline:
                 self.deadline_misses += 1
-                self._misses.append((t, late, work, work_cpu))
+                self._misses.append((t, late, work, work_cpu, (now - deadline) * 1e6))
                 if now - deadline > 0.05:  # far behind (debugger, suspend): resynchronise
                     deadline = now
             else:

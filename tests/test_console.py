@@ -356,7 +356,7 @@ def test_control_process_exits_when_the_console_process_is_killed():
 def test_idle_filler_shares_only_the_loops_cpu_and_a_stalled_loop_reports_its_misses():
     """The SCHED_IDLE filler sits on the loop's own CPU; a loop stopped for 0.15 s (SIGSTOP,
     as a host that takes the vCPU would) shows the stall in the status: a missed deadline
-    whose wake-up lateness is the stall, in ``timing.recent_misses``."""
+    overrun by the stall, in ``timing.recent_misses``."""
     s = Served()
     try:
         loop, fillers = _control_and_filler(s.proc.pid)
@@ -377,8 +377,10 @@ def test_idle_filler_shares_only_the_loops_cpu_and_a_stalled_loop_reports_its_mi
         n0 = before["ticks"]
         after = wait_until(lambda: (st := s.state())["ticks"] > n0 + 1000 and st, 20, "1000 more ticks")
         assert after["deadline_misses"] > before["deadline_misses"]
-        late = [m["late_us"] for m in after["timing"]["recent_misses"]]
-        assert max(late) > 100_000, after["timing"]["recent_misses"]
+        # wherever in the tick the stop fell (its work, its rest, its book-keeping), the
+        # tick it hit ended > 0.1 s past its deadline
+        over = [m["over_us"] for m in after["timing"]["recent_misses"]]
+        assert max(over) > 100_000, after["timing"]["recent_misses"]
     finally:
         s.close()
     assert s.proc.returncode == 0
