@@ -194,7 +194,8 @@ class ControlService:
         self.replay_speed = 1.0
         self._replay_t = 0.0
         self.ticks = 0
-        self.deadline_misses = 0
+        self.deadline_misses = 0  # periods whose tick ended late or never ran (skipped)
+        self.skipped_periods = 0
         self._hold: JointCommand | None = None
         self._rate_t0 = 0.0
         self._rate_n = 0
@@ -241,6 +242,7 @@ class ControlService:
         return {
             "work_us": stats(self._work_hist, self._work_max),
             "late_us": stats(self._late_hist, self._late_max),
+            "skipped_periods": self.skipped_periods,
             "recent_misses": [
                 {
                     "t": round(t, 3),
@@ -459,8 +461,16 @@ class ControlService:
             if now > deadline:
                 self.deadline_misses += 1
                 self._misses.append((t, late, work, work_cpu, (now - deadline) * 1e6))
-                if now - deadline > 0.05:  # far behind (debugger, suspend): resynchronise
-                    deadline = now
+                # A whole period or more lost (the host took the vCPU, a debugger stopped
+                # us): skip those periods, each counted as missed, rather than run their
+                # ticks back to back (as ros2_control's loop does). A real robot must not
+                # get a burst of stale commands; the in-process simulation stood still with
+                # us, so the robot loses nothing (simulated time then trails wall time).
+                lost = int((now - deadline) / dt)
+                if lost:
+                    self.deadline_misses += lost
+                    self.skipped_periods += lost
+                    deadline += lost * dt
             else:
                 if deadline - now > rest + 0.0002:  # never sleep across the deadline
                     time.sleep(rest)

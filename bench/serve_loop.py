@@ -127,6 +127,8 @@ def run(seconds: float, robot: str, with_browser: bool, config: Path | None = No
         proc.wait(10)
     ticks = b["ticks"] - a["ticks"]
     recent = b["timing"].get("recent_misses", [])
+    # periods the loop skipped after a stall (each also counted in deadline_misses)
+    skipped = b["timing"].get("skipped_periods", 0) - a["timing"].get("skipped_periods", 0)
     misses = b["deadline_misses"] - a["deadline_misses"]
     ui_sorted = sorted(ui[1:] or ui)
     return {
@@ -135,7 +137,8 @@ def run(seconds: float, robot: str, with_browser: bool, config: Path | None = No
         "ticks": ticks,
         "loop_hz": ticks / seconds,
         "deadline_misses": misses,
-        "miss_fraction": misses / max(ticks, 1),
+        "skipped_periods": skipped,
+        "miss_fraction": misses / max(ticks + skipped, 1),  # over 2 ms periods, run or skipped
         "ui_hz_median": ui_sorted[len(ui_sorted) // 2],
         "ui_hz_min": ui_sorted[0],
         "timing": b["timing"],

@@ -376,7 +376,9 @@ def test_idle_filler_shares_only_the_loops_cpu_and_a_stalled_loop_reports_its_mi
             os.kill(loop, signal.SIGCONT)
         n0 = before["ticks"]
         after = wait_until(lambda: (st := s.state())["ticks"] > n0 + 1000 and st, 20, "1000 more ticks")
-        assert after["deadline_misses"] > before["deadline_misses"]
+        # every 2 ms period the stall swallowed counts as missed (skipped, not caught up)
+        assert after["deadline_misses"] - before["deadline_misses"] >= 60, (before, after["deadline_misses"])
+        assert after["timing"]["skipped_periods"] >= 60
         # wherever in the tick the stop fell (its work, its rest, its book-keeping), the
         # tick it hit ended > 0.1 s past its deadline
         over = [m["over_us"] for m in after["timing"]["recent_misses"]]
