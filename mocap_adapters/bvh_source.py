@@ -74,26 +74,6 @@ def _interpolate(Ra: np.ndarray, Rb: np.ndarray, w: float) -> np.ndarray:
     return Ra @ pin.exp3(w * pin.log3(Ra.T @ Rb))
 
 
-def _exp3(v: np.ndarray) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) of rotation vectors v (..., 3), rad (Rodrigues)."""
-    th2 = np.einsum("...i,...i->...", v, v)
-    th = np.sqrt(th2)
-    small = th2 < 1e-12
-    safe = np.where(small, 1.0, th)
-    # sin(θ)/θ and (1 - cos θ)/θ², with their Taylor series near 0
-    a = np.where(small, 1.0 - th2 / 6.0, np.sin(safe) / safe)
-    b = np.where(small, 0.5 - th2 / 24.0, (1.0 - np.cos(safe)) / (safe * safe))
-    x, y, z = v[..., 0], v[..., 1], v[..., 2]
-    K = np.zeros((*v.shape, 3))
-    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -z, y, -x
-    K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = z, -y, x
-    R = a[..., None, None] * K + b[..., None, None] * (K @ K)
-    R[..., 0, 0] += 1.0
-    R[..., 1, 1] += 1.0
-    R[..., 2, 2] += 1.0
-    return R
-
-
 def _mirror_hand(h: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray] | None:
     """Reflect (positions (F, 3), rotations (F, 3, 3)) across the sagittal plane: p -> M p, R -> M R M."""
     return None if h is None else (h[0] @ _M, _M @ h[1] @ _M)
@@ -281,7 +261,9 @@ class BvhReplaySource:
         rot = self._rot[fa].copy()  # (T, K, 3, 3); rows with w == 0 are final
         step = ~still & (fb == fa + 1)
         if np.any(step):
-            rot[step] = rot[step] @ _exp3(w[step, None, None] * self._omega[fa[step]])
+            om = w[step, None, None] * self._omega[fa[step]]  # (S, K, 3) rotation vectors
+            step_R = Rotation.from_rotvec(om.reshape(-1, 3)).as_matrix()
+            rot[step] = rot[step] @ step_R.reshape((*om.shape, 3))
         for j in np.flatnonzero(~still & ~step):  # across a gap of invalid frames: rare
             rot[j] = [
                 _interpolate(Ra, Rb, w[j]) for Ra, Rb in zip(self._rot[fa[j]], self._rot[fb[j]], strict=True)
