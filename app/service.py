@@ -74,6 +74,12 @@ class ServeConfig:
     #: 525 µs). Under SCHED_FIFO the loop must still leave the CPU ≥ 5 % of the time
     #: (the kernel's RT throttling), hence a short rest rather than none.
     rest_s: float = 0.00015
+    #: Guard against RT throttling: the kernel stops SCHED_FIFO threads that use more than
+    #: sched_rt_runtime_us / sched_rt_period_us (95 %) of a CPU for up to 50 ms. Each second
+    #: the loop measures its thread's CPU share and, above this, lengthens its rest so the
+    #: next second lands 1 % under it (a longer tick, a slower host, a smaller ``rest_s``).
+    #: The default rest runs at 0.92-0.93.
+    max_cpu_share: float = 0.94
     #: Pin the loop process to the last CPU and the console to the others (≥ 2 CPUs).
     pin_cpus: bool = True
     #: With a CPU of its own, keep it busy during the loop's rests with a SCHED_IDLE
@@ -196,6 +202,9 @@ class ControlService:
         self.ticks = 0
         self.deadline_misses = 0  # periods whose tick ended late or never ran (skipped)
         self.skipped_periods = 0
+        self.rest_s = cfg.rest_s  # the rest in use (s); the CPU-share guard only raises it
+        self.cpu_share = 0.0  # the loop thread's CPU time / wall time over the last second
+        self.cpu_share_max = 0.0
         self._hold: JointCommand | None = None
         self._rate_t0 = 0.0
         self._rate_n = 0
@@ -243,6 +252,9 @@ class ControlService:
             "work_us": stats(self._work_hist, self._work_max),
             "late_us": stats(self._late_hist, self._late_max),
             "skipped_periods": self.skipped_periods,
+            "cpu_share": round(self.cpu_share, 4),
+            "cpu_share_max": round(self.cpu_share_max, 4),
+            "rest_us": round(self.rest_s * 1e6, 1),
             "recent_misses": [
                 {
                     "t": round(t, 3),
@@ -414,13 +426,14 @@ class ControlService:
 
     def _run(self) -> None:
         dt = self.cfg.teleop.dt
-        rest = self.cfg.rest_s
+        rest = self.rest_s = self.cfg.rest_s
         self._published_tick = 0
         t = 0.0
         wall0 = time.perf_counter()
         deadline = wall0
         self._rate_t0, self._rate_n = wall0, 0
         cpu_clock = time.thread_time
+        share_c, share_w = cpu_clock(), wall0  # the CPU-share window's start
         while not self._stop.is_set():
             t_start = time.perf_counter()
             c_start = cpu_clock()
@@ -452,6 +465,14 @@ class ControlService:
             # waits for a tick that left at least half the period free.
             slack = deadline - time.perf_counter()
             if self.ticks % 500 == 0:
+                c_now, w_now = cpu_clock(), time.perf_counter()
+                share = (c_now - share_c) / max(w_now - share_w, 1e-6)
+                share_c, share_w = c_now, w_now
+                self.cpu_share, self.cpu_share_max = share, max(share, self.cpu_share_max)
+                if share > self.cfg.max_cpu_share:
+                    # x more seconds of sleep a tick lower the share by x / dt
+                    extra = (share - self.cfg.max_cpu_share + 0.01) * dt
+                    rest = self.rest_s = min(rest + extra, 0.5 * dt)
                 self._timing = self.timing()
             due = self.ticks - self._published_tick >= self.cfg.publish_every
             if due and (slack > 0.5 * dt or self.ticks - self._published_tick >= 4 * self.cfg.publish_every):
@@ -472,8 +493,9 @@ class ControlService:
                     self.skipped_periods += lost
                     deadline += lost * dt
             else:
-                if deadline - now > rest + 0.0002:  # never sleep across the deadline
-                    time.sleep(rest)
+                nap = min(rest, deadline - now - 0.0002)  # never sleep across the deadline
+                if nap > 0.00005:
+                    time.sleep(nap)
                 while time.perf_counter() < deadline:
                     pass
             if self.cfg.duration_s is not None and time.perf_counter() - wall0 >= self.cfg.duration_s:

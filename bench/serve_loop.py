@@ -1,6 +1,6 @@
 """Real-time loop of ``lta-console serve``, with and without a browser on the console.
 
-    python bench/serve_loop.py [--seconds 60] [--robot b1_z1] [--json out/bench_serve_loop.json]
+    python bench/serve_loop.py [--seconds 60] [--runs 1] [--robot b1_z1] [--json out/bench_serve_loop.json]
 
 Starts the service as a subprocess replaying the shipped sample clip (so the loop
 runs the real strategies, QP included, and the UI has motion to draw), once with no
@@ -13,6 +13,11 @@ tick's wall time exceeds the loop thread's CPU time by > 0.3 ms), ``slow`` (the 
 used > 1.5 ms of CPU), ``carried`` (the tick woke > 0.5 ms late, behind an earlier
 stall). ``steal_ms`` is /proc/stat's steal time per CPU over the run: time the host
 gave our vCPU to something else (a VM's noise floor that no guest setting removes).
+``cpu_share_max`` is the loop thread's largest CPU share over a second (SCHED_FIFO is
+throttled above 95 %) and ``rest_us`` the per-tick rest its guard settled on.
+
+The host's share of noise drifts over minutes, so ``--runs N`` repeats each case N times,
+interleaved (no browser, browser, no browser, ...), and reports the median per case.
 """
 
 from __future__ import annotations
@@ -156,24 +161,49 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", type=Path)
     ap.add_argument("--config", type=Path, help="ServeConfig TOML passed to serve (e.g. spin_s)")
     ap.add_argument("--browser", choices=("both", "no", "yes"), default="both")
+    ap.add_argument("--runs", type=int, default=1, help="repeat each case, interleaved")
     args = ap.parse_args(argv)
     out = []
     modes = {"both": (False, True), "no": (False,), "yes": (True,)}[args.browser]
+    for i in range(args.runs):
+        for with_browser in modes:
+            r = run(args.seconds, args.robot, with_browser, args.config)
+            r["run"] = i
+            out.append(r)
+            w, late, t = r["timing"]["work_us"], r["timing"]["late_us"], r["timing"]
+            print(
+                f"run {i} browser={'yes' if with_browser else 'no ':3}  loop {r['loop_hz']:6.1f} Hz  "
+                f"misses {r['deadline_misses']}/{r['ticks']} ({100 * r['miss_fraction']:.3f} %)  "
+                f"work med/p99/max {w['median']:.0f}/{w['p99']:.0f}/{w['max']:.0f} µs  "
+                f"late med/p99 {late['median']:.0f}/{late['p99']:.0f} µs  "
+                f"UI {r['ui_hz_median']:.1f} Hz (min {r['ui_hz_min']:.1f})  "
+                f"CPU share max {t.get('cpu_share_max', 0):.3f}, rest {t.get('rest_us', 0):.0f} µs  "
+                f"miss causes {r['miss_causes']}  steal {r['steal_ms']} ms",
+                flush=True,
+            )
+    summary = {}
     for with_browser in modes:
-        r = run(args.seconds, args.robot, with_browser, args.config)
-        out.append(r)
-        w, late = r["timing"]["work_us"], r["timing"]["late_us"]
+        fr = sorted(r["miss_fraction"] for r in out if r["browser"] == with_browser)
+        ui = sorted(r["ui_hz_median"] for r in out if r["browser"] == with_browser)
+        key = "browser" if with_browser else "no_browser"
+        summary[key] = {
+            "runs": len(fr),
+            "miss_fraction_median": fr[len(fr) // 2]
+            if len(fr) % 2
+            else 0.5 * (fr[len(fr) // 2 - 1] + fr[len(fr) // 2]),
+            "miss_fraction_min": fr[0],
+            "miss_fraction_max": fr[-1],
+            "runs_under_0.1%": sum(f < 0.001 for f in fr),
+            "ui_hz_median_min": ui[0],
+        }
+        s = summary[key]
         print(
-            f"browser={'yes' if with_browser else 'no ':3}  loop {r['loop_hz']:6.1f} Hz  "
-            f"misses {r['deadline_misses']}/{r['ticks']} ({100 * r['miss_fraction']:.3f} %)  "
-            f"work med/p99/max {w['median']:.0f}/{w['p99']:.0f}/{w['max']:.0f} µs  "
-            f"late med/p99 {late['median']:.0f}/{late['p99']:.0f} µs  "
-            f"UI {r['ui_hz_median']:.1f} Hz (min {r['ui_hz_min']:.1f})  "
-            f"miss causes {r['miss_causes']}  steal {r['steal_ms']} ms"
+            f"{key}: {s['runs']} runs, misses median {100 * s['miss_fraction_median']:.3f} % "
+            f"(min {100 * fr[0]:.3f}, max {100 * fr[-1]:.3f}; {s['runs_under_0.1%']} under 0.1 %)"
         )
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(out, indent=2))
+        args.json.write_text(json.dumps({"runs": out, "summary": summary}, indent=2))
         print(f"wrote {args.json}")
     return 0
 
