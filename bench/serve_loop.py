@@ -26,6 +26,7 @@ import argparse
 import json
 import signal
 import socket
+import statistics
 import subprocess
 import sys
 import threading
@@ -188,9 +189,7 @@ def main(argv: list[str] | None = None) -> int:
         key = "browser" if with_browser else "no_browser"
         summary[key] = {
             "runs": len(fr),
-            "miss_fraction_median": fr[len(fr) // 2]
-            if len(fr) % 2
-            else 0.5 * (fr[len(fr) // 2 - 1] + fr[len(fr) // 2]),
+            "miss_fraction_median": statistics.median(fr),
             "miss_fraction_min": fr[0],
             "miss_fraction_max": fr[-1],
             "runs_under_0.1%": sum(f < 0.001 for f in fr),
