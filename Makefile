@@ -25,7 +25,7 @@ serve: install
 	$(VENV)/bin/lta-console serve
 
 test: install browser
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --durations=15
 
 lint: install
 	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check .
@@ -33,12 +33,13 @@ lint: install
 bench: install browser
 	$(PY) bench/wbc_tick.py --json out/bench_wbc_tick.json
 	$(PY) bench/serve_loop.py --json out/bench_serve_loop.json
+	$(PY) bench/serve_guard.py --json out/bench_serve_guard.json
 	$(PY) bench/gait_tick.py --json out/bench_gait_tick.json
 	$(PY) bench/gait_transitions.py --json out/bench_gait_transitions.json
 
 # The README's console screenshot, taken by the console test in headless Chromium.
 screenshot: install browser
-	LTA_SCREENSHOT=docs/console.png $(PY) -m pytest -q tests/test_console.py -k renders
+	LTA_SCREENSHOT=$(CURDIR)/docs/console.png $(PY) -m pytest -q tests/test_console.py -k renders
 
 sample-clip: install
 	$(PY) recordings/make_sample_clip.py --out recordings/sample_all_strategies.bvh

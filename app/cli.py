@@ -185,6 +185,8 @@ def _load_serve_config(args: argparse.Namespace):
         v = getattr(args, name)
         if v is not None:
             setattr(cfg, name, v)
+    if args.no_realtime:
+        cfg.realtime = False
     return cfg
 
 
@@ -285,6 +287,13 @@ def main(argv: list[str] | None = None) -> int:
     s.add_argument("--status-port", dest="status_port", type=int, default=None, help="JSON status port")
     s.add_argument("--duration", dest="duration_s", type=float, default=None, help="stop after S seconds")
     s.add_argument("--config", type=Path, default=None, help="TOML file with ServeConfig fields")
+    s.add_argument(
+        "--no-realtime",
+        dest="no_realtime",
+        action="store_true",
+        help="no SCHED_FIFO, CPU pinning or idle filler; sleep through each tick's slack "
+        "(what the tests and CI use; TOML: realtime = false)",
+    )
     s.add_argument(
         "--token", default=None, help="browsers must enter it to command (generated for remote hosts)"
     )

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from app.backends.mujoco_sim import MujocoSim
+from app.cpu_share_guard import CpuShareGuard
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.controller import TeleopController
 from lta_control.teleop.operator_frame import OperatorFrame
@@ -85,6 +86,16 @@ class ServeConfig:
     #: With a CPU of its own, keep it busy during the loop's rests with a SCHED_IDLE
     #: spinner process so the vCPU never halts (app.idle_filler).
     idle_filler: bool = True
+    #: ``False`` (``--no-realtime``): no SCHED_FIFO, no CPU pinning, no idle filler, and
+    #: each tick sleeps through its slack instead of spinning to the deadline. The loop then
+    #: uses only its work's share of a CPU (~25 %) and leaves the rest to other programs; it
+    #: misses more deadlines on a busy host. The tests and CI run the console this way (a
+    #: browser beside a real-time loop on 2 cores starved the page's scripts); the real-time
+    #: behaviour is measured by ``bench/serve_loop.py`` and ``bench/serve_guard.py``.
+    realtime: bool = True
+    #: Stop by itself after this many ticks (None: no limit). For tests and benchmarks that
+    #: need a fixed amount of work whatever the host's speed.
+    max_ticks: int | None = None
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
 
 
@@ -202,9 +213,7 @@ class ControlService:
         self.ticks = 0
         self.deadline_misses = 0  # periods whose tick ended late or never ran (skipped)
         self.skipped_periods = 0
-        self.rest_s = cfg.rest_s  # the rest in use (s); the CPU-share guard only raises it
-        self.cpu_share = 0.0  # the loop thread's CPU time / wall time over the last second
-        self.cpu_share_max = 0.0
+        self.guard = CpuShareGuard(cfg.max_cpu_share, cfg.rest_s, cfg.teleop.dt)
         self._hold: JointCommand | None = None
         self._rate_t0 = 0.0
         self._rate_n = 0
@@ -252,9 +261,9 @@ class ControlService:
             "work_us": stats(self._work_hist, self._work_max),
             "late_us": stats(self._late_hist, self._late_max),
             "skipped_periods": self.skipped_periods,
-            "cpu_share": round(self.cpu_share, 4),
-            "cpu_share_max": round(self.cpu_share_max, 4),
-            "rest_us": round(self.rest_s * 1e6, 1),
+            "cpu_share": round(self.guard.share, 4),
+            "cpu_share_max": round(self.guard.share_max, 4),
+            "rest_us": round(self.guard.rest_s * 1e6, 1),
             "recent_misses": [
                 {
                     "t": round(t, 3),
@@ -426,7 +435,9 @@ class ControlService:
 
     def _run(self) -> None:
         dt = self.cfg.teleop.dt
-        rest = self.rest_s = self.cfg.rest_s
+        guard = self.guard
+        rest = guard.rest_s
+        spin = self.cfg.realtime  # off: sleep through the slack, leave the CPU to others
         self._published_tick = 0
         t = 0.0
         wall0 = time.perf_counter()
@@ -466,13 +477,8 @@ class ControlService:
             slack = deadline - time.perf_counter()
             if self.ticks % 500 == 0:
                 c_now, w_now = cpu_clock(), time.perf_counter()
-                share = (c_now - share_c) / max(w_now - share_w, 1e-6)
+                rest = guard.update(c_now - share_c, w_now - share_w)
                 share_c, share_w = c_now, w_now
-                self.cpu_share, self.cpu_share_max = share, max(share, self.cpu_share_max)
-                if share > self.cfg.max_cpu_share:
-                    # x more seconds of sleep a tick lower the share by x / dt
-                    extra = (share - self.cfg.max_cpu_share + 0.01) * dt
-                    rest = self.rest_s = min(rest + extra, 0.5 * dt)
                 self._timing = self.timing()
             due = self.ticks - self._published_tick >= self.cfg.publish_every
             if due and (slack > 0.5 * dt or self.ticks - self._published_tick >= 4 * self.cfg.publish_every):
@@ -492,13 +498,17 @@ class ControlService:
                     self.deadline_misses += lost
                     self.skipped_periods += lost
                     deadline += lost * dt
-            else:
+            elif spin:
                 nap = min(rest, deadline - now - 0.0002)  # never sleep across the deadline
                 if nap > 0.00005:
                     time.sleep(nap)
                 while time.perf_counter() < deadline:
                     pass
+            else:
+                time.sleep(deadline - now)
             if self.cfg.duration_s is not None and time.perf_counter() - wall0 >= self.cfg.duration_s:
+                break
+            if self.cfg.max_ticks is not None and self.ticks >= self.cfg.max_ticks:
                 break
         self._publish()
 

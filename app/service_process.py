@@ -70,8 +70,13 @@ def _loop_cpus() -> tuple[set[int], set[int]] | None:
     return ({cpus[-1]}, set(cpus[:-1])) if len(cpus) >= 2 else None
 
 
+def _split(cfg: ServeConfig) -> tuple[set[int], set[int]] | None:
+    """The CPU split this configuration asks for (None: no pinning)."""
+    return _loop_cpus() if cfg.realtime and cfg.pin_cpus else None
+
+
 def _child(cfg: ServeConfig, commands: mp.Queue, snapshots, ready) -> None:
-    split = _loop_cpus() if cfg.pin_cpus else None
+    split = _split(cfg)
     # Spawned before this process turns SCHED_FIFO (and at SCHED_OTHER explicitly), pinned.
     filler = idle_filler.start(min(split[0])) if split is not None and cfg.idle_filler else None
     try:
@@ -82,7 +87,7 @@ def _child(cfg: ServeConfig, commands: mp.Queue, snapshots, ready) -> None:
 
 
 def _serve(cfg: ServeConfig, commands: mp.Queue, snapshots, ready, split, filled: bool) -> None:
-    scheduling = _realtime_priority()
+    scheduling = _realtime_priority() if cfg.realtime else "normal (real-time off: sleeps through the slack)"
     if split is not None:
         # The loop gets a CPU of its own: the console's Python and a browser on the same
         # machine then never take it between two ticks (the parent pins itself to the rest).
@@ -163,7 +168,7 @@ class ServiceProcess:
             self._proc.join(5)
             raise ServiceError(payload)
         self.scene: SceneInfo = payload
-        split = _loop_cpus() if cfg.pin_cpus else None
+        split = _split(cfg)
         if split is not None:
             os.sched_setaffinity(0, split[1])  # the console (viser, redraw) off the loop's CPU
         self._recv = recv

@@ -124,7 +124,7 @@ def test_live_converter_matches_the_replay_source_frame_by_frame(path: Path, mir
             assert np.allclose(a.left_flexion, b.left_flexion, atol=1e-9, equal_nan=True)
 
 
-def wait_for(cond, timeout: float = 10.0) -> None:
+def wait_for(cond, timeout: float = 120.0) -> None:
     t_end = time.monotonic() + timeout
     while not cond():
         assert time.monotonic() < t_end, "condition not reached in time"

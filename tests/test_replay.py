@@ -95,7 +95,11 @@ def test_b1_z1_report_and_trace_carry_the_documented_fields(b1):
     for key in ("robot", "clip", "ticks", "tick_us", "qp_solve_us", "deadline_misses", "realtime_factor"):
         assert key in r
     assert r["robot"] == "b1_z1"
-    assert r["tick_us"]["median"] > 0 and r["tick_us"]["p99"] >= r["tick_us"]["median"]
+    assert r["ticks"] == round(r["sim_time_s"] / 0.002)  # every 2 ms controller tick was run
+    assert 0 <= r["deadline_misses"] <= r["ticks"]
+    # the QP (assembly + solve) is a span inside each tick, so its order statistics are too
+    assert 0 < r["qp_solve_us"]["median"] <= r["tick_us"]["median"]
+    assert r["qp_solve_us"]["p99"] <= r["tick_us"]["p99"]
     json.dumps(r)  # serialisable
     with trace.open() as f:
         rows = csv.reader(f)

@@ -1,0 +1,85 @@
+"""Headless Debian Chromium (Selenium) for the console tests: one script call per action.
+
+Selenium's per-element calls and its emulated mouse wait on rendered frames, and a
+GPU-less Chromium renders the WebGL scene at a few frames per second here, slower still
+on a busy host; a script call waits only for the page's main thread.
+"""
+
+from __future__ import annotations
+
+from selenium import webdriver
+from selenium.webdriver.chrome.service import Service
+from serve_helpers import wait_until
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMEDRIVER = "/usr/bin/chromedriver"
+
+
+def new_browser() -> webdriver.Chrome:
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = CHROMIUM
+    for a in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+              "--disable-component-update", "--disable-sync", "--no-first-run",
+              "--window-size=1000,700"):  # fmt: skip
+        opts.add_argument(a)
+    d = webdriver.Chrome(options=opts, service=Service(CHROMEDRIVER))
+    # A starved renderer is slow, not wrong: one script call may wait for it this long.
+    d.set_script_timeout(120)
+    d.set_page_load_timeout(120)
+    return d
+
+
+def page_has(d: webdriver.Chrome, text: str) -> bool:
+    return bool(d.execute_script("return document.body.innerText.includes(arguments[0])", text))
+
+
+def click(d: webdriver.Chrome, text: str) -> None:
+    """Click the visible button whose label contains ``text``, from the page.
+
+    ``HTMLElement.click()`` dispatches a real click event that the console's React
+    handlers receive; Selenium's emulated mouse does the same but waits on rendered frames.
+    """
+    wait_until(
+        lambda: d.execute_script(
+            "const b = [...document.querySelectorAll('button')]"
+            ".find(b => b.textContent.includes(arguments[0]) && b.offsetParent !== null);"
+            "if (!b) return false; b.click(); return true;",
+            text,
+        ),
+        f"button {text!r}",
+    )
+
+
+def type_into_labelled(d: webdriver.Chrome, label: str, text: str) -> None:
+    """Type into the first input after the label containing ``label`` (a React-controlled
+    input): set its value with the native setter and dispatch the ``input`` event."""
+    wait_until(
+        lambda: d.execute_script(
+            "const l = [...document.querySelectorAll('label')]"
+            "  .find(l => l.textContent.includes(arguments[0]));"
+            "if (!l) return false;"
+            "const el = [...document.querySelectorAll('input')].find("
+            "  i => l.compareDocumentPosition(i) & Node.DOCUMENT_POSITION_FOLLOWING);"
+            "if (!el) return false;"
+            "Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, 'value').set.call(el, arguments[1]);"
+            "el.dispatchEvent(new Event('input', {bubbles: true})); return true;",
+            label,
+            text,
+        ),
+        f"the {label!r} field",
+    )
+
+
+def upload(d: webdriver.Chrome, name: str, content: str) -> None:
+    """Hand the page's file input a file, as a user picking it would (one script call)."""
+    wait_until(
+        lambda: d.execute_script(
+            "const inp = document.querySelector('input[type=file]'); if (!inp) return false;"
+            "const dt = new DataTransfer();"
+            "dt.items.add(new File([arguments[1]], arguments[0], {type: 'application/octet-stream'}));"
+            "inp.files = dt.files; inp.dispatchEvent(new Event('change', {bubbles: true})); return true;",
+            name,
+            content,
+        ),
+        "the upload input",
+    )
