@@ -8,7 +8,6 @@ report gives the real-time factor); the operator console paces the same loop.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from app.backends.mujoco_sim import MujocoSim
+from app.loop.clocks import SimClock
+from app.loop.runner import ControlLoop, TickRecord
 from app.metrics import TickInfo
 from app.metrics_worker import InlineMetrics, MetricsProcess, MetricsSetup
 from lta_control.teleop.config import TeleopConfig
@@ -77,6 +78,50 @@ def _count_dropouts(valid: list[bool], period_s: float, timeout_s: float) -> int
     return drops
 
 
+class _BlockSource:
+    """The clip's frame for each tick in turn, sampled ``_BLOCK`` ticks at a time (one
+    vectorised call); None past the clip's end. Keeps each frame's validity."""
+
+    def __init__(self, clip: BvhReplaySource, dt: float, speed: float, n_ticks: int) -> None:
+        self.clip, self.dt, self.speed, self.n_ticks = clip, dt, speed, n_ticks
+        self.i = 0
+        self.block: list[OperatorFrame] = []
+        self.valid: list[bool] = []
+
+    def __call__(self, t: float) -> OperatorFrame | None:
+        i = self.i
+        self.i += 1
+        if i % _BLOCK == 0:
+            ticks = np.arange(i, min(i + _BLOCK, self.n_ticks)) * self.dt * self.speed
+            self.block = self.clip.frames_at(ticks[ticks <= self.clip.duration])
+        k = i % _BLOCK
+        frame = self.block[k] if k < len(self.block) else None
+        if frame is not None:
+            self.valid.append(frame.valid)
+        return frame
+
+
+class _MetricsSink:
+    """Feeds the report metrics the measured robot after each tick."""
+
+    def __init__(self, metrics: InlineMetrics | MetricsProcess, ctl: TeleopController, dt: float) -> None:
+        self.metrics, self.ctl, self.dt = metrics, ctl, dt
+
+    def on_tick(self, rec: TickRecord) -> bool:
+        a = rec.after
+        self.metrics.record(rec.t + self.dt, a.configuration(), a.dq, TickInfo.of(self.ctl))
+        return False
+
+
+class _ObserverSink:
+    def __init__(self, observer: Callable, ctl: TeleopController, sim: MujocoSim, dt: float) -> None:
+        self.observer, self.ctl, self.sim, self.dt = observer, ctl, sim, dt
+
+    def on_tick(self, rec: TickRecord) -> bool:
+        self.observer(rec.t + self.dt, self.ctl, self.sim)
+        return False
+
+
 def run_replay(
     cfg: ReplayConfig, observer: Callable[[float, TeleopController, MujocoSim], None] | None = None
 ) -> dict:
@@ -92,13 +137,13 @@ def run_replay(
     reason = check_drivable(clip, mirror=cfg.mirror)
     if reason is not None:
         raise ReplayError(reason)
-    source = BvhReplaySource(clip, mirror=cfg.mirror)
+    clip_source = BvhReplaySource(clip, mirror=cfg.mirror)
     desc = registry.get(cfg.robot)
     ctl = TeleopController(desc, cfg.teleop, wbc=(cfg.controller == "wbc"))
     q0 = ctl.frames.home_q()
     sim = MujocoSim(desc, np.concatenate([q0[:7], ctl.frames.joints_of(q0)]))
     dt = cfg.teleop.dt
-    clip_s = source.duration / cfg.speed
+    clip_s = clip_source.duration / cfg.speed
     total = cfg.duration_s if cfg.duration_s is not None else clip_s + cfg.tail_s
     n_ticks = round(total / dt)
     setup = MetricsSetup(robot=desc.name, wbc=ctl.wbc, period_s=dt, trace=cfg.trace)
@@ -107,30 +152,20 @@ def run_replay(
         metrics = MetricsProcess(setup, nq=7 + len(desc.joints), nj=len(desc.joints))
     else:
         metrics = InlineMetrics(setup)
-    valid: list[bool] = []
+    source = _BlockSource(clip_source, dt, cfg.speed, n_ticks)
+    sinks: list = [_MetricsSink(metrics, ctl, dt)]
+    if observer is not None:
+        sinks.append(_ObserverSink(observer, ctl, sim, dt))
+    clock = SimClock(dt, n_ticks)
     try:
-        wall0 = time.perf_counter()
-        block: list[OperatorFrame] = []
-        for i in range(n_ticks):
-            t = i * dt
-            if i % _BLOCK == 0:  # the clip's frames for the next block of ticks, vectorised
-                ticks = np.arange(i, min(i + _BLOCK, n_ticks)) * dt * cfg.speed
-                block = source.frames_at(ticks[ticks <= source.duration])
-            k = i % _BLOCK
-            frame: OperatorFrame | None = block[k] if k < len(block) else None
-            if frame is not None:
-                valid.append(frame.valid)
-            cmd = ctl.step(t, frame, sim.state())
-            sim.apply(cmd, dt)
-            metrics.record(t + dt, sim.pin_configuration(), sim.joint_velocities(), TickInfo.of(ctl))
-            if observer is not None:
-                observer(t + dt, ctl, sim)
+        ControlLoop(sim, ctl, source, clock, sinks).run()
         summary = metrics.finish()  # waits for the worker's last batch: inside the timed span
-        wall = time.perf_counter() - wall0
+        wall = clock.stop_timer()
     except BaseException:
         if isinstance(metrics, MetricsProcess):
             metrics.close()
         raise
+    valid = source.valid
     report = {
         "robot": desc.name,
         "clip": str(cfg.clip),
@@ -145,8 +180,8 @@ def run_replay(
         "last_qp_error": ctl.last_error,
         "realtime_factor": (n_ticks * dt) / wall if wall > 0 else None,
         "mocap": {
-            "frames": source.frames,
-            "invalid_frames": int(np.count_nonzero(~source.valid)),
+            "frames": clip_source.frames,
+            "invalid_frames": int(np.count_nonzero(~clip_source.valid)),
             "dropouts": _count_dropouts(valid, dt, cfg.teleop.stream_timeout_s),
         },
     }

@@ -9,7 +9,6 @@ ticks that readers take without blocking it.
 
 from __future__ import annotations
 
-import collections
 import queue
 import threading
 import time
@@ -20,11 +19,13 @@ from pathlib import Path
 import numpy as np
 
 from app.backends.mujoco_sim import MujocoSim
-from app.cpu_share_guard import CpuShareGuard
+from app.loop.clocks import PacedClock
+from app.loop.runner import ControlLoop, TickRecord
+from app.snapshot import Snapshot
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.controller import TeleopController
 from lta_control.teleop.operator_frame import OperatorFrame
-from lta_control.types import JointCommand
+from lta_control.types import JointCommand, MeasuredState
 from lta_control.wbc.constraints import signed_margin
 from mocap_adapters.axis_stream import AxisLiveSource, LiveStatus, restamp
 from mocap_adapters.bvh import BvhError, load_bvh
@@ -41,7 +42,6 @@ DEFAULT_LIVE_TEMPLATE = Path(__file__).resolve().parents[1] / "recordings" / "sa
 
 #: TeleopConfig fields the console may change while running.
 TUNABLE = frozenset({"ee_gain", "base_gain", "w_ee", "w_base", "w_com", "w_joint"})
-_BINS = 2000  # timing histogram: 10 µs bins, 0-20 ms
 
 
 class ServiceError(Exception):
@@ -99,83 +99,6 @@ class ServeConfig:
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
 
 
-@dataclass(frozen=True)
-class Snapshot:
-    """What the loop last published. Positions in the world frame, metres."""
-
-    t: float
-    strategy: str
-    phase: str
-    left_code: tuple[int, ...] | None
-    right_code: tuple[int, ...] | None
-    estop: bool
-    paused: bool
-    ee: np.ndarray
-    ee_target: np.ndarray | None
-    base_pos: np.ndarray
-    base_quat_wxyz: np.ndarray
-    feet: dict[str, np.ndarray]
-    stance: tuple[str, ...]
-    contacts: tuple[bool, ...]
-    com: np.ndarray
-    com_margin_mm: float | None
-    cop: np.ndarray | None  # centre of pressure on the ground (x, y), m; None in the air
-    body_xpos: np.ndarray  # (nbody, 3) MuJoCo body positions, world
-    body_xquat: np.ndarray  # (nbody, 4) w x y z
-    tick_us: float
-    qp_us: float
-    loop_hz: float
-    ticks: int
-    deadline_misses: int
-    qp_failures: int
-    last_error: str | None
-    mocap_age_s: float
-    ee_error_mm: float | None
-    replay_t: float | None
-    replay_name: str | None = None
-    hand: np.ndarray | None = None  # virtual right hand, hip frame (m)
-    timing: dict = field(default_factory=dict)  # ControlService.timing(), refreshed ~1 Hz
-    mocap_source: str = "virtual"  # "virtual" | "replay" | "live"
-    live: dict | None = None  # LiveStatus fields of a live source
-    loop_replay: bool = True
-
-    def to_json(self) -> dict:
-        """JSON-friendly summary (no geometry)."""
-        return {
-            "t": self.t,
-            "strategy": self.strategy,
-            "phase": self.phase,
-            "left_code": "".join(map(str, self.left_code)) if self.left_code else None,
-            "right_code": "".join(map(str, self.right_code)) if self.right_code else None,
-            "estop": self.estop,
-            "paused": self.paused,
-            "ee": self.ee.tolist(),
-            "ee_target": None if self.ee_target is None else self.ee_target.tolist(),
-            "base_pos": self.base_pos.tolist(),
-            "feet": {k: v.tolist() for k, v in self.feet.items()},
-            "stance": list(self.stance),
-            "contacts": list(self.contacts),
-            "com": self.com.tolist(),
-            "com_margin_mm": self.com_margin_mm,
-            "cop": None if self.cop is None else self.cop.tolist(),
-            "tick_us": self.tick_us,
-            "qp_us": self.qp_us,
-            "loop_hz": self.loop_hz,
-            "ticks": self.ticks,
-            "deadline_misses": self.deadline_misses,
-            "qp_failures": self.qp_failures,
-            "last_error": self.last_error,
-            "mocap_age_s": self.mocap_age_s,
-            "ee_error_mm": self.ee_error_mm,
-            "replay_t": self.replay_t,
-            "hand": None if self.hand is None else self.hand.tolist(),
-            "timing": self.timing,
-            "mocap_source": self.mocap_source,
-            "live": self.live,
-            "loop_replay": self.loop_replay,
-        }
-
-
 class ControlService:
     """Owns the robot, controller, simulation and mocap source; runs the loop thread."""
 
@@ -203,39 +126,30 @@ class ControlService:
         q0 = self.ctl.frames.home_q()
         self.sim = MujocoSim(self.desc, np.concatenate([q0[:7], self.ctl.frames.joints_of(q0)]))
         self._commands: queue.SimpleQueue = queue.SimpleQueue()
-        self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._snapshot: Snapshot | None = None
         self.estop = False
         self.paused = False
         self.replay_speed = 1.0
         self._replay_t = 0.0
-        self.ticks = 0
-        self.deadline_misses = 0  # periods whose tick ended late or never ran (skipped)
-        self.skipped_periods = 0
-        self.guard = CpuShareGuard(cfg.max_cpu_share, cfg.rest_s, cfg.teleop.dt)
+        self.clock = PacedClock(
+            cfg.teleop.dt,
+            cfg.rest_s,
+            cfg.max_cpu_share,
+            spin=cfg.realtime,
+            duration_s=cfg.duration_s,
+            max_ticks=cfg.max_ticks,
+        )
+        self.clock.on_window.append(self._refresh_timing)
         self._hold: JointCommand | None = None
         self._rate_t0 = 0.0
         self._rate_n = 0
+        self._published_tick = 0
         self.loop_hz = 0.0
         self.error: str | None = None  # last loop exception (the loop holds the robot)
         self._timing: dict = {}
         self.on_publish: Callable[[Snapshot], None] | None = None  # called in the loop thread
-        # Histograms in 10 µs bins up to 20 ms (last bin: beyond): per-tick work and
-        # wake-up lateness. Percentiles over a ring buffer cost ~2 ms per query, which
-        # itself broke the 2 ms deadline every time it ran in the loop.
-        self._work_hist = np.zeros(_BINS, dtype=np.int64)
-        self._late_hist = np.zeros(_BINS, dtype=np.int64)
-        self._work_max = 0.0
-        self._late_max = 0.0
-        # The last missed deadlines: (loop time s, wake-up lateness µs, work µs wall,
-        # work µs of this thread's CPU time, µs past the deadline when the tick ended).
-        # Wall ≫ CPU means the thread was not running (preempted, or the VM's vCPU taken
-        # by the host); wall ≈ CPU means it ran slowly.
-        self._misses: collections.deque[tuple[float, float, float, float, float]] = collections.deque(
-            maxlen=64
-        )
-        self._publish()
+        self._publish(self.sim.read())
 
     # -- commands (any thread) ----------------------------------------------------------
     def submit(self, kind: str, value: object = None) -> None:
@@ -244,37 +158,25 @@ class ControlService:
         ``pause`` (bool), ``seek`` (s), ``speed`` (x), ``mu`` (float)."""
         self._commands.put((kind, value))
 
+    @property
+    def ticks(self) -> int:
+        return self.clock.ticks
+
+    @property
+    def deadline_misses(self) -> int:
+        """Periods whose tick ended late or never ran (skipped)."""
+        return self.clock.deadline_misses
+
+    @property
+    def skipped_periods(self) -> int:
+        return self.clock.skipped_periods
+
     def timing(self) -> dict:
-        """Median / p99 (10 µs bins) / max of every tick's work and wake-up lateness, µs."""
-        if self.ticks == 0:
-            return {}
+        """The loop's timing figures (:meth:`app.loop.clocks.PacedClock.timing`)."""
+        return self.clock.timing()
 
-        def stats(hist: np.ndarray, peak: float) -> dict[str, float]:
-            c = np.cumsum(hist) / max(int(hist.sum()), 1)
-            return {
-                "median": float(np.searchsorted(c, 0.5) * 10 + 5),
-                "p99": float(np.searchsorted(c, 0.99) * 10 + 5),
-                "max": peak,
-            }
-
-        return {
-            "work_us": stats(self._work_hist, self._work_max),
-            "late_us": stats(self._late_hist, self._late_max),
-            "skipped_periods": self.skipped_periods,
-            "cpu_share": round(self.guard.share, 4),
-            "cpu_share_max": round(self.guard.share_max, 4),
-            "rest_us": round(self.guard.rest_s * 1e6, 1),
-            "recent_misses": [
-                {
-                    "t": round(t, 3),
-                    "late_us": round(late),
-                    "work_us": round(w),
-                    "work_cpu_us": round(c),
-                    "over_us": round(o),
-                }
-                for t, late, w, c, o in self._misses
-            ],
-        }
+    def _refresh_timing(self) -> None:
+        self._timing = self.clock.timing()
 
     def snapshot(self) -> Snapshot:
         snap = self._snapshot
@@ -291,7 +193,7 @@ class ControlService:
         self._run()
 
     def stop(self, timeout: float = 2.0) -> None:
-        self._stop.set()
+        self.clock.stop()
         if self._thread is not None:
             self._thread.join(timeout)
         if self.live is not None:
@@ -419,11 +321,11 @@ class ControlService:
             t, f.right_hand, f.left_hand, f.head_rotation, f.right_flexion, f.left_flexion, f.valid
         )
 
-    def _hold_command(self) -> JointCommand:
-        """E-stop: PD on the current measured joints with zero velocity (damped hold)."""
+    def _hold_command(self, state: MeasuredState) -> JointCommand:
+        """E-stop: PD on the measured joints with zero velocity (damped hold)."""
         if self._hold is None:
             f = self.ctl.frames
-            q = self.sim.joint_positions()
+            q = state.q.copy()
             n = q.size
             self._hold = JointCommand(q=q, dq=np.zeros(n), tau_ff=np.zeros(n), kp=f.kp.copy(), kd=f.kd.copy())
             # keep gravity compensation so the hold does not sag
@@ -433,84 +335,43 @@ class ControlService:
             self._hold.tau_ff[:] = tau[f.iv - 6]
         return self._hold
 
+    # -- the loop's parts: source, controller, sink -----------------------------------------
+    def _source(self, t: float) -> OperatorFrame | None:
+        """Drain the console's commands, then the operator frame for this tick (none while
+        the e-stop holds: the replay clock stands still)."""
+        self._apply_commands()
+        return None if self.estop else self._frame(t, self.clock.period_s)
+
+    def step(self, t: float, state: MeasuredState, frame: OperatorFrame | None) -> JointCommand:
+        """The service's controller: the teleop controller, or the damped hold while the
+        e-stop is latched. A controller exception latches the e-stop and holds."""
+        if self.estop:
+            return self._hold_command(state)
+        try:
+            return self.ctl.step(t, state, frame)
+        except Exception as exc:
+            self.error = f"{type(exc).__name__}: {exc}"
+            self.estop = True
+            self.ctl.emergency_hold()
+            self._hold = None
+            return self._hold_command(state)
+
+    def on_tick(self, rec: TickRecord) -> bool:
+        """Snapshot sink: a snapshot (~0.2 ms with its pickling) waits for a tick that left
+        at least half the period free, or four publish periods at most."""
+        since = self.clock.ticks - self._published_tick
+        if since >= self.cfg.publish_every and (
+            self.clock.slack_s() > 0.5 * self.clock.period_s or since >= 4 * self.cfg.publish_every
+        ):
+            self._publish(rec.after)
+            self._published_tick = self.clock.ticks
+        return False
+
     def _run(self) -> None:
-        dt = self.cfg.teleop.dt
-        guard = self.guard
-        rest = guard.rest_s
-        spin = self.cfg.realtime  # off: sleep through the slack, leave the CPU to others
         self._published_tick = 0
-        t = 0.0
-        wall0 = time.perf_counter()
-        deadline = wall0
-        self._rate_t0, self._rate_n = wall0, 0
-        cpu_clock = time.thread_time
-        share_c, share_w = cpu_clock(), wall0  # the CPU-share window's start
-        while not self._stop.is_set():
-            t_start = time.perf_counter()
-            c_start = cpu_clock()
-            late = (t_start - deadline) * 1e6
-            self._late_hist[min(max(int(late * 0.1), 0), _BINS - 1)] += 1
-            if late > self._late_max:
-                self._late_max = late
-            self._apply_commands()
-            try:
-                if self.estop:
-                    cmd = self._hold_command()
-                else:
-                    cmd = self.ctl.step(t, self._frame(t, dt), self.sim.state())
-                self.sim.apply(cmd, dt)
-            except Exception as exc:
-                self.error = f"{type(exc).__name__}: {exc}"
-                self.estop = True
-                self.ctl.emergency_hold()
-                self._hold = None
-            t += dt
-            work = (time.perf_counter() - t_start) * 1e6
-            work_cpu = (cpu_clock() - c_start) * 1e6
-            self._work_hist[min(int(work * 0.1), _BINS - 1)] += 1
-            if work > self._work_max:
-                self._work_max = work
-            self.ticks += 1
-            deadline += dt
-            # Book-keeping goes into the tick's slack: a snapshot (~0.2 ms with its pickling)
-            # waits for a tick that left at least half the period free.
-            slack = deadline - time.perf_counter()
-            if self.ticks % 500 == 0:
-                c_now, w_now = cpu_clock(), time.perf_counter()
-                rest = guard.update(c_now - share_c, w_now - share_w)
-                share_c, share_w = c_now, w_now
-                self._timing = self.timing()
-            due = self.ticks - self._published_tick >= self.cfg.publish_every
-            if due and (slack > 0.5 * dt or self.ticks - self._published_tick >= 4 * self.cfg.publish_every):
-                self._publish()
-                self._published_tick = self.ticks
-            now = time.perf_counter()
-            if now > deadline:
-                self.deadline_misses += 1
-                self._misses.append((t, late, work, work_cpu, (now - deadline) * 1e6))
-                # A whole period or more lost (the host took the vCPU, a debugger stopped
-                # us): skip those periods, each counted as missed, rather than run their
-                # ticks back to back (as ros2_control's loop does). A real robot must not
-                # get a burst of stale commands; the in-process simulation stood still with
-                # us, so the robot loses nothing (simulated time then trails wall time).
-                lost = int((now - deadline) / dt)
-                if lost:
-                    self.deadline_misses += lost
-                    self.skipped_periods += lost
-                    deadline += lost * dt
-            elif spin:
-                nap = min(rest, deadline - now - 0.0002)  # never sleep across the deadline
-                if nap > 0.00005:
-                    time.sleep(nap)
-                while time.perf_counter() < deadline:
-                    pass
-            else:
-                time.sleep(deadline - now)
-            if self.cfg.duration_s is not None and time.perf_counter() - wall0 >= self.cfg.duration_s:
-                break
-            if self.cfg.max_ticks is not None and self.ticks >= self.cfg.max_ticks:
-                break
-        self._publish()
+        loop = ControlLoop(self.sim, self, self._source, self.clock, (self,))
+        loop.run()
+        self._publish(self.sim.read())
 
     def _mocap_source(self) -> str:
         return "live" if self.live is not None else "replay" if self.replay is not None else "virtual"
@@ -520,14 +381,14 @@ class ControlService:
             return float("inf") if live.age_s is None else live.age_s
         return 0.0 if not self.paused else float("inf")
 
-    def _publish(self) -> None:
-        ctl, sim = self.ctl, self.sim
+    def _publish(self, m_state: MeasuredState) -> None:
+        """A snapshot of the controller and of the measured state ``m_state``."""
+        ctl = self.ctl
         now = time.perf_counter()
         self._rate_n += 1
         if now - self._rate_t0 >= 1.0:
             self.loop_hz = self._rate_n * self.cfg.publish_every / (now - self._rate_t0)
             self._rate_t0, self._rate_n = now, 0
-        q = sim.pin_configuration()
         m = ctl._meas_data
         feet = dict(ctl.measured_feet) if ctl.measured_feet is not None else {}
         com = ctl.measured_com if ctl.measured_com is not None else ctl.kin.com
@@ -540,12 +401,14 @@ class ControlService:
         if target is not None and ctl.strategy_name.startswith("TS1"):
             ee_err = float(np.linalg.norm(target[0] - ee)) * 1e3
         # CoP on flat ground: the foot positions weighted by their normal forces.
-        forces = sim.foot_forces()
+        forces = m_state.foot_force
+        assert forces is not None  # the simulated backend always reports foot forces
         cop = None
         if feet and forces.sum() > 1.0:
             cop = sum(forces[i] * np.asarray(feet[k])[:2] for i, k in enumerate(FOOT_ORDER)) / forces.sum()
         sel = ctl.selector
-        d = sim.data
+        poses = self.sim.body_poses()
+        bq = m_state.base_quat  # x y z w
         live = self.live.status() if self.live is not None else None
         self._snapshot = Snapshot(
             t=ctl.t,
@@ -557,16 +420,16 @@ class ControlService:
             paused=self.paused,
             ee=ee,
             ee_target=None if target is None else np.array(target[0]),
-            base_pos=q[:3].copy(),
-            base_quat_wxyz=np.array([q[6], q[3], q[4], q[5]]),
+            base_pos=m_state.base_pos.copy(),
+            base_quat_wxyz=np.array([bq[3], bq[0], bq[1], bq[2]]),
             feet={k: np.asarray(v).copy() for k, v in feet.items()},
             stance=tuple(ctl.stance),
-            contacts=tuple(bool(f > sim.contact_threshold) for f in forces) if self.ticks else (True,) * 4,
+            contacts=tuple(bool(c) for c in m_state.foot_contact) if self.ticks else (True,) * 4,
             com=np.asarray(com).copy(),
             com_margin_mm=margin,
             cop=cop,
-            body_xpos=d.xpos.copy(),
-            body_xquat=d.xquat.copy(),
+            body_pos=poses.pos,
+            body_quat_wxyz=poses.quat_wxyz,
             tick_us=ctl.tick_us,
             qp_us=ctl.qp_solve_us,
             loop_hz=self.loop_hz,

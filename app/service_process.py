@@ -18,23 +18,17 @@ import queue
 import threading
 from dataclasses import dataclass
 
-import numpy as np
-
 from app import idle_filler
-from app.service import TUNABLE, ControlService, ServeConfig, ServiceError, Snapshot
+from app.backends.base import SceneDescription
+from app.service import TUNABLE, ControlService, ServeConfig, ServiceError
+from app.snapshot import Snapshot
 
 
 @dataclass(frozen=True)
 class SceneInfo:
-    """What the console needs once: the MuJoCo geoms to draw and a few settings."""
+    """What the console needs once: the robot's bodies to draw and a few settings."""
 
-    geom_type: np.ndarray
-    geom_size: np.ndarray
-    geom_rgba: np.ndarray
-    geom_bodyid: np.ndarray
-    geom_pos: np.ndarray  # in the body frame
-    geom_quat: np.ndarray  # w x y z, in the body frame
-    body_names: tuple[str, ...]  # MuJoCo bodies = URDF links (meshes are looked up by name)
+    scene: SceneDescription  # bodies (= URDF links, meshes looked up by name) and primitives
     has_replay: bool
     mu_position: float
     robot: str
@@ -98,18 +92,11 @@ def _serve(cfg: ServeConfig, commands: mp.Queue, snapshots, ready, split, filled
     except Exception as exc:  # reported to the parent, which exits non-zero
         ready.send(("error", str(exc)))
         return
-    m = svc.sim.model
     ready.send(
         (
             "ready",
             SceneInfo(
-                m.geom_type.copy(),
-                m.geom_size.copy(),
-                m.geom_rgba.copy(),
-                m.geom_bodyid.copy(),
-                m.geom_pos.copy(),
-                m.geom_quat.copy(),
-                tuple(m.body(i).name for i in range(m.nbody)),
+                svc.sim.scene(),
                 svc.replay is not None,
                 svc.ctl.config.mu_position,
                 svc.desc.name,

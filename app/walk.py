@@ -1,9 +1,9 @@
 """``lta-console walk``: headless walking in MuJoCo with the BGS, estimator and metrics.
 
-Loop at 500 Hz: MuJoCo sensors (IMU, joint encoders, foot touch) with seeded noise →
-state estimator (§4.2.1) → walker (BGS + IK-WBC) → PD at 1 kHz. The controller only
-sees the estimate; the simulator's ground truth is used for the report (tracking
-error, falls, estimator drift) and the biomechanics metrics (energies).
+Loop at 500 Hz (``app/loop``): MuJoCo sensors (IMU, joint encoders, foot touch) with
+seeded noise → state estimator (§4.2.1) → walker (BGS + IK-WBC) → PD at 1 kHz. The
+controller only sees the estimate; the simulator's ground truth is used for the report
+(tracking error, falls, estimator drift) and the biomechanics metrics (energies).
 
 Seeds randomise what a real run would: floor friction (×0.7–1.0), sensor noise, and
 the initial joint angles (±0.02 rad).
@@ -11,84 +11,30 @@ the initial joint angles (±0.02 rad).
 
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass, field
-
-import mujoco
 import numpy as np
 import pinocchio as pin
 
-from app.backends.mujoco_sim import MujocoSim
+from app.loop.clocks import SimClock
+from app.loop.runner import ControlLoop, TickRecord
 from app.velocity_profile import ProfileSample, VelocityProfile
+from app.walk_config import GAIT_CHOICES, MIN_STRIDE_S, WalkConfig, WalkError, check, seeded_start
+from app.walk_crawl import run_crawl
+from app.walk_recorder import SensorNoise, WalkRecorder
 from lta_control.estimation.state_estimator import EstimatorConfig, StateEstimator
 from lta_control.gait.gait_table import Gait
-from lta_control.gait.scheduler import TransitionMethod, VelocityCommand
-from lta_control.metrics.external_work import rigid_body_energy
+from lta_control.gait.scheduler import VelocityCommand
 from lta_control.metrics.locomotion_metrics import LocomotionMetrics, LocomotionMetricsConfig
 from lta_control.policies.kinematic_walker import KinematicWalker, WalkerConfig, WalkerState
-from lta_control.types import ImuSample
+from lta_control.types import JointCommand, MeasuredState
 from robots import registry
 
-#: Contact flickers shorter than this are not strides (the shortest gait period is 0.3 s).
-MIN_STRIDE_S = 0.1
-
-GAIT_CHOICES = (*(g.value for g in Gait if g is not Gait.amble_ch4), "crawl", "auto")
-
-
-class WalkError(ValueError):
-    """Bad walk options (message names the option)."""
-
-
-@dataclass
-class WalkConfig:
-    """``lta-console walk`` options. gait: a Gait value, "crawl" or "auto"."""
-
-    robot: str = registry.DEFAULT
-    gait: str = "trot"
-    duration_s: float = 10.0
-    seed: int = 0
-    method: str = "bio"  # transition method: hard | linear | bio | arbitrary
-    state_source: str = "estimator"  # or "truth" (controller fed the simulator's state)
-    gyro_noise: float = 0.002  # rad/s (1σ)
-    acc_noise: float = 0.02  # m/s²
-    encoder_noise: float = 1e-4  # rad
-    walker: WalkerConfig = field(default_factory=WalkerConfig)
-
-
-def seeded_start(desc, frames, rng: np.random.Generator) -> tuple[np.ndarray, MujocoSim, float]:
-    """Home pose with joints perturbed ±0.02 rad, a MuJoCo sim there, floor friction ×U(0.7, 1)."""
-    q0 = frames.home_q()
-    q0[frames.iq] += rng.uniform(-0.02, 0.02, len(frames.iq))
-    sim = MujocoSim(desc, np.concatenate([q0[:7], frames.joints_of(q0)]))
-    friction = float(rng.uniform(0.7, 1.0))
-    for g in range(sim.model.ngeom):
-        if sim.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
-            sim.model.geom_friction[g, 0] *= friction
-    return q0, sim, friction
-
-
-def check(cfg: WalkConfig) -> TransitionMethod:
-    """Validate the options (WalkError naming the bad one); returns the transition method."""
-    registry.get(cfg.robot)  # KeyError listing the robots
-    if cfg.gait not in GAIT_CHOICES:
-        raise WalkError(f"--gait {cfg.gait!r}: choose one of {', '.join(GAIT_CHOICES)}")
-    try:
-        method = TransitionMethod(cfg.method)
-    except ValueError:
-        raise WalkError(
-            f"--method {cfg.method!r}: choose one of {', '.join(m.value for m in TransitionMethod)}"
-        ) from None
-    if cfg.state_source not in ("estimator", "truth"):
-        raise WalkError(f"state_source {cfg.state_source!r}: choose estimator or truth")
-    return method
+__all__ = ["GAIT_CHOICES", "WalkConfig", "WalkError", "check", "run_walk"]
 
 
 def run_walk(cfg: WalkConfig, profile: VelocityProfile) -> dict:
     """Run one walk; returns the report dict (see README, ``lta-console walk``)."""
     method = check(cfg)
     if cfg.gait == "crawl":
-        from app.walk_crawl import run_crawl
-
         return run_crawl(cfg, profile)
     desc = registry.get(cfg.robot)
     rng = np.random.default_rng(cfg.seed)
@@ -109,43 +55,11 @@ def run_walk(cfg: WalkConfig, profile: VelocityProfile) -> dict:
     )
     fixed = None if cfg.gait == "auto" else Gait(cfg.gait)
     dt = wcfg.dt
-    n = round(cfg.duration_s / dt)
     rec = WalkRecorder(model, walker.frames.iq, walker.frames.iv, metrics, walker.nominal_height, dt)
-    noise = SensorNoise(rng, cfg)
-    ws = WalkerState(np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(3))
-    wall0 = time.perf_counter()
-    for i in range(n):
-        t = i * dt
-        m = sim.state()
-        q_enc = noise.encoders(m.q)
-        e = est.update(noise.imu(sim.imu()), q_enc, m.dq, m.foot_contact)
-        if cfg.state_source == "estimator":
-            ws.position, ws.quat_xyzw, ws.lin_vel, ws.ang_vel = (
-                e.base_pos,
-                e.base_quat,
-                e.base_lin_vel,
-                e.base_ang_vel,
-            )
-        else:
-            ws.position, ws.quat_xyzw = m.base_pos, m.base_quat
-            ws.lin_vel, ws.ang_vel = m.base_lin_vel, m.base_ang_vel
-        s = profile.at(t)
-        gait = s.gait if s.gait is not None else (fixed if fixed is not None else "auto")
-        if isinstance(gait, str) and gait != "auto":
-            gait = Gait(gait)
-        out = walker.step(t, ws, q_enc, VelocityCommand(s.vx, s.vy, s.wz, gait))
-        rec.tick_us.append(walker.tick_us)
-        sim.apply(out, dt)
-        ref = walker.reference
-        assert ref is not None
-        name = "transition" if ref.kappa else ref.gait.value
-        c = walker.command  # tracking is scored against what the walker was asked (capped)
-        tracked = ProfileSample(c.vx, c.vy, c.wz, s.gait)
-        if rec.record(
-            t, m, e.base_pos, e.base_lin_vel, tracked, ref.c_ref, name, float(ref.phase[0]), sim.tau
-        ):
-            break
-    wall = time.perf_counter() - wall0
+    ctl = EstimatedWalker(walker, est, SensorNoise(rng, cfg), cfg.state_source == "estimator", fixed)
+    clock = SimClock(dt, round(cfg.duration_s / dt))
+    ControlLoop(sim, ctl, profile.at, clock, [_WalkSink(ctl, rec)]).run()
+    wall = clock.stop_timer()
     sched = walker.scheduler
     records = [*sched.transitions, *([sched.open_transition] if sched.in_transition else [])]
     transitions = [
@@ -177,152 +91,67 @@ def run_walk(cfg: WalkConfig, profile: VelocityProfile) -> dict:
     )
 
 
-class SensorNoise:
-    """Seeded Gaussian noise on the IMU and the joint encoders."""
-
-    def __init__(self, rng: np.random.Generator, cfg: WalkConfig) -> None:
-        self.rng, self.cfg = rng, cfg
-
-    def imu(self, imu: ImuSample) -> ImuSample:
-        r, c = self.rng, self.cfg
-        return ImuSample(imu.gyro + r.normal(0.0, c.gyro_noise, 3), imu.acc + r.normal(0.0, c.acc_noise, 3))
-
-    def encoders(self, q: np.ndarray) -> np.ndarray:
-        return q + self.rng.normal(0.0, self.cfg.encoder_noise, q.shape)
-
-
-class WalkRecorder:
-    """Ground truth from the simulator → falls, tracking, estimator drift, metrics, report."""
+class EstimatedWalker:
+    """The walk's controller: noisy encoders and IMU → state estimator → kinematic walker
+    (or the simulator's base state, ``use_estimate`` False). Input: a profile sample."""
 
     def __init__(
         self,
-        model: pin.Model,
-        iq: np.ndarray,
-        iv: np.ndarray,
-        metrics: LocomotionMetrics,
-        z_nom: float,
-        dt: float,
+        walker: KinematicWalker,
+        est: StateEstimator,
+        noise: SensorNoise,
+        use_estimate: bool,
+        fixed: Gait | None,
     ) -> None:
-        self.model, self.data = model, model.createData()
-        self.g = float(np.linalg.norm(model.gravity.linear))
-        self.iq, self.iv = iq, iv
-        self.metrics = metrics
-        self.z_nom, self.dt = z_nom, dt
-        self.vel_err: list[float] = []
-        self.yaw_err: list[float] = []
-        self.se_pos: list[float] = []
-        self.se_vel: list[float] = []
-        self.tick_us: list[float] = []
-        self.max_roll = self.max_pitch = 0.0
-        self.fell = False
-        self.t_fall: float | None = None
-        self.gait_time: dict[str, float] = {}
-        self.ticks = 0
-        self._q = np.zeros(model.nq)
-        self._v = np.zeros(model.nv)
-        self._phase0 = 0.0
-        self.start: np.ndarray | None = None
-        self.last: np.ndarray | None = None
-        self.heading_change = 0.0  # unwrapped yaw travelled, rad
-        self._yaw: float | None = None
+        self.walker, self.est, self.noise = walker, est, noise
+        self.use_estimate, self.fixed = use_estimate, fixed
+        self.ws = WalkerState(np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(3))
+        self.estimate = None
 
-    def record(self, t, m, est_pos, est_vel, s, c_ref, gait_name: str, phase0: float, tau) -> bool:
-        """Book one tick; returns True when the robot has fallen (the run should stop)."""
-        self.ticks += 1
-        if self.start is None:
-            self.start = m.base_pos.copy()
-        self.last = m.base_pos
-        R = pin.Quaternion(m.base_quat[3], *m.base_quat[:3]).toRotationMatrix()
-        roll = float(np.arctan2(R[2, 1], R[2, 2]))
-        pitch = float(-np.arcsin(np.clip(R[2, 0], -1.0, 1.0)))
-        self.max_roll, self.max_pitch = max(self.max_roll, abs(roll)), max(self.max_pitch, abs(pitch))
-        yaw = float(np.arctan2(R[1, 0], R[0, 0]))
-        if self._yaw is not None:
-            self.heading_change += float(np.angle(np.exp(1j * (yaw - self._yaw))))
-        self._yaw = yaw
-        c, sn = np.cos(yaw), np.sin(yaw)
-        v = m.base_lin_vel
-        vbx, vby = c * v[0] + sn * v[1], -sn * v[0] + c * v[1]
-        self.vel_err.append(float(np.hypot(vbx - s.vx, vby - s.vy)))
-        self.yaw_err.append(abs(float(m.base_ang_vel[2]) - s.wz))
-        self.se_pos.append(float(np.linalg.norm(est_pos - m.base_pos)))
-        self.se_vel.append(float(np.linalg.norm(est_vel - v)))
-        self.gait_time[gait_name] = self.gait_time.get(gait_name, 0.0) + self.dt
-        q, vf = self._q, self._v
-        q[:3], q[3:7] = m.base_pos, m.base_quat
-        q[self.iq] = m.q
-        vf[:3] = R.T @ v
-        vf[3:6] = R.T @ m.base_ang_vel
-        vf[self.iv] = m.dq
-        e_k, e_p = self._body_energy(q, vf)
-        cycle_start = phase0 < self._phase0
-        self._phase0 = phase0
-        self.metrics.update(
-            t, tau, m.dq, np.array([s.vx, s.vy, s.wz]), v, c_ref, m.foot_contact, e_k, e_p, cycle_start
+    def step(self, t: float, m: MeasuredState, s: ProfileSample) -> JointCommand:
+        noise, ws = self.noise, self.ws
+        assert m.imu is not None
+        q_enc = noise.encoders(m.q)
+        e = self.estimate = self.est.update(noise.imu(m.imu), q_enc, m.dq, m.foot_contact)
+        if self.use_estimate:
+            ws.position, ws.quat_xyzw, ws.lin_vel, ws.ang_vel = (
+                e.base_pos,
+                e.base_quat,
+                e.base_lin_vel,
+                e.base_ang_vel,
+            )
+        else:
+            ws.position, ws.quat_xyzw = m.base_pos, m.base_quat
+            ws.lin_vel, ws.ang_vel = m.base_lin_vel, m.base_ang_vel
+        gait = s.gait if s.gait is not None else (self.fixed if self.fixed is not None else "auto")
+        if isinstance(gait, str) and gait != "auto":
+            gait = Gait(gait)
+        return self.walker.step(t, ws, q_enc, VelocityCommand(s.vx, s.vy, s.wz, gait))
+
+
+class _WalkSink:
+    """Scores each tick against what the walker was asked (its capped command); ends the
+    run when the robot falls."""
+
+    def __init__(self, ctl: EstimatedWalker, rec: WalkRecorder) -> None:
+        self.ctl, self.rec = ctl, rec
+
+    def on_tick(self, r: TickRecord) -> bool:
+        walker, rec, e = self.ctl.walker, self.rec, self.ctl.estimate
+        rec.tick_us.append(walker.tick_us)
+        ref = walker.reference
+        assert ref is not None and e is not None
+        name = "transition" if ref.kappa else ref.gait.value
+        c = walker.command
+        tracked = ProfileSample(c.vx, c.vy, c.wz, r.command.gait)
+        return rec.record(
+            r.t,
+            r.state,
+            e.base_pos,
+            e.base_lin_vel,
+            tracked,
+            ref.c_ref,
+            name,
+            float(ref.phase[0]),
+            r.after.tau,
         )
-        if abs(roll) > 0.8 or abs(pitch) > 0.8 or m.base_pos[2] < 0.5 * self.z_nom:
-            self.fell, self.t_fall = True, t
-        return self.fell
-
-    def _body_energy(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
-        """(E_k, E_p) of the body as one rigid body, J: ½ m|v_com|² + ½ ωᵀ I_G ω, m g z_com.
-
-        The external work of eq 5.13 is that of the centre of mass (Cavagna); the whole
-        robot's kinetic energy would add the legs' swing (internal work). ω is the
-        centroidal angular velocity I_G⁻¹ h_ang (pinocchio ccrba, world axes at the CoM).
-        """
-        model, data = self.model, self.data
-        pin.ccrba(model, data, q, v)
-        m = data.Ig.mass
-        h = data.hg
-        v_com = h.linear / m
-        L = h.angular
-        I_G = data.Ig.inertia
-        omega = np.linalg.solve(I_G, L)
-        e_k, _ = rigid_body_energy(m, v_com, omega, I_G, 0.0, self.g)
-        return e_k, m * self.g * float(data.com[0][2])
-
-    def report(self, head: dict, transitions: list[dict], qp_failures: int, wall_s: float) -> dict:
-        summary = self.metrics.summary("run")
-        sim_s = self.ticks * self.dt
-        return {
-            **head,
-            "sim_time_s": sim_s,
-            "fell": self.fell,
-            "t_fall": self.t_fall,
-            "distance_m": float(np.linalg.norm((self.last - self.start)[:2]))
-            if self.last is not None
-            else 0.0,
-            "heading_change_rad": self.heading_change,
-            "gait_time_s": {k: round(v, 4) for k, v in self.gait_time.items()},
-            "transitions": transitions,
-            "velocity_tracking_error": _stats(self.vel_err),
-            "yaw_rate_tracking_error": _stats(self.yaw_err),
-            "max_roll_rad": self.max_roll,
-            "max_pitch_rad": self.max_pitch,
-            "c_err_avg_mean": summary["c_err_avg_mean"],
-            "cot_mean": summary["cot_mean"],
-            "cot_ch4_mean": summary["cot_ch4_mean"],
-            "tau_pct_mean": summary["tau_pct_mean"],
-            "w_ext_mean": summary["w_ext_mean"],
-            "stride_cv": summary["stride_cv"],
-            "froude_mean": summary["froude_mean"],
-            "se_drift": {
-                "position_m": max(self.se_pos, default=0.0),
-                "position_final_m": self.se_pos[-1] if self.se_pos else 0.0,
-                "velocity_mps": float(np.sqrt(np.mean(np.square(self.se_vel)))) if self.se_vel else 0.0,
-            },
-            "qp_failures": qp_failures,
-            "tick_us": _stats(self.tick_us, p99=True),
-            "realtime_factor": sim_s / wall_s if wall_s > 0 else None,
-        }
-
-
-def _stats(x: list[float], p99: bool = False) -> dict[str, float]:
-    if not x:
-        return {"median": 0.0, "max": 0.0}
-    a = np.asarray(x)
-    out = {"median": float(np.median(a)), "max": float(np.max(a))}
-    if p99:
-        out["p99"] = float(np.percentile(a, 99))
-    return out

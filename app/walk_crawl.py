@@ -8,17 +8,19 @@ feedback); the estimator runs alongside and is scored, but does not steer.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pinocchio as pin
 
+from app.loop.clocks import SimClock
+from app.loop.runner import ControlLoop, TickRecord
 from app.velocity_profile import ProfileSample, VelocityProfile
-from app.walk import MIN_STRIDE_S, SensorNoise, WalkConfig, WalkRecorder, seeded_start
+from app.walk_config import MIN_STRIDE_S, WalkConfig, seeded_start
+from app.walk_recorder import SensorNoise, WalkRecorder
 from lta_control.estimation.state_estimator import EstimatorConfig, StateEstimator
 from lta_control.metrics.locomotion_metrics import LocomotionMetrics, LocomotionMetricsConfig
 from lta_control.policies.kinematic_walker import max_leg_length
 from lta_control.teleop.controller import TeleopController
+from lta_control.types import JointCommand, MeasuredState
 from robots import registry
 from robots.description import FOOT_ORDER
 
@@ -42,36 +44,10 @@ def run_crawl(cfg: WalkConfig, profile: VelocityProfile) -> dict:
         )
     )
     rec = WalkRecorder(model, ctl.frames.iq, ctl.frames.iv, metrics, desc.home_base_height, dt)
-    noise = SensorNoise(rng, cfg)
-    c_ref = np.ones(4, dtype=bool)
-    caps = ctl.config.crawl
-    n = round(cfg.duration_s / dt)
-    wall0 = time.perf_counter()
-    for i in range(n):
-        t = i * dt
-        m = sim.state()
-        e = est.update(noise.imu(sim.imu()), noise.encoders(m.q), m.dq, m.foot_contact)
-        s = profile.at(t)
-        out = ctl.crawl_step(t, m, np.array([s.vx, s.vy]), s.wz)
-        # Scored against the command the crawl actually follows (its speed caps).
-        v = np.array([s.vx, s.vy])
-        n = float(np.linalg.norm(v))
-        if n > caps.max_speed:
-            v *= caps.max_speed / n
-        s = ProfileSample(
-            float(v[0]), float(v[1]), float(np.clip(s.wz, -caps.max_yaw_rate, caps.max_yaw_rate)), None
-        )
-        rec.tick_us.append(ctl.tick_us)
-        sim.apply(out, dt)
-        crawl = ctl.walk_crawl
-        assert crawl is not None
-        for k, foot in enumerate(FOOT_ORDER):
-            c_ref[k] = foot in ctl.stance
-        # One crawl cycle (four legs) is the gait cycle of the metrics.
-        phase0 = (crawl.leg_index % 4 + (1.0 if crawl.phase == "swing" else 0.0) * 0.5) / 4.0
-        if rec.record(t, m, e.base_pos, e.base_lin_vel, s, c_ref, "crawl", phase0, sim.tau):
-            break
-    wall = time.perf_counter() - wall0
+    ctl_loop = _EstimatedCrawl(ctl, est, SensorNoise(rng, cfg))
+    clock = SimClock(dt, round(cfg.duration_s / dt))
+    ControlLoop(sim, ctl_loop, profile.at, clock, [_CrawlSink(ctl_loop, rec)]).run()
+    wall = clock.stop_timer()
     return rec.report(
         {
             "robot": desc.name,
@@ -87,3 +63,47 @@ def run_crawl(cfg: WalkConfig, profile: VelocityProfile) -> dict:
         ctl.qp_failures,
         wall,
     )
+
+
+class _EstimatedCrawl:
+    """The crawl's controller: the estimator runs on noisy sensors (scored, not steering);
+    the crawl reads the measured base state. Input: a profile sample."""
+
+    def __init__(self, ctl: TeleopController, est: StateEstimator, noise: SensorNoise) -> None:
+        self.ctl, self.est, self.noise = ctl, est, noise
+        self.estimate = None
+
+    def step(self, t: float, m: MeasuredState, s: ProfileSample) -> JointCommand:
+        assert m.imu is not None
+        self.estimate = self.est.update(self.noise.imu(m.imu), self.noise.encoders(m.q), m.dq, m.foot_contact)
+        return self.ctl.crawl_step(t, m, np.array([s.vx, s.vy]), s.wz)
+
+
+class _CrawlSink:
+    """Scores each tick against the command the crawl actually follows (its speed caps)."""
+
+    def __init__(self, ctl: _EstimatedCrawl, rec: WalkRecorder) -> None:
+        self.ctl, self.rec = ctl, rec
+        self.c_ref = np.ones(4, dtype=bool)
+
+    def on_tick(self, r: TickRecord) -> bool:
+        ctl, s, e = self.ctl.ctl, r.command, self.ctl.estimate
+        assert e is not None
+        caps = ctl.config.crawl
+        v = np.array([s.vx, s.vy])
+        n = float(np.linalg.norm(v))
+        if n > caps.max_speed:
+            v *= caps.max_speed / n
+        s = ProfileSample(
+            float(v[0]), float(v[1]), float(np.clip(s.wz, -caps.max_yaw_rate, caps.max_yaw_rate)), None
+        )
+        self.rec.tick_us.append(ctl.tick_us)
+        crawl = ctl.walk_crawl
+        assert crawl is not None
+        for k, foot in enumerate(FOOT_ORDER):
+            self.c_ref[k] = foot in ctl.stance
+        # One crawl cycle (four legs) is the gait cycle of the metrics.
+        phase0 = (crawl.leg_index % 4 + (1.0 if crawl.phase == "swing" else 0.0) * 0.5) / 4.0
+        return self.rec.record(
+            r.t, r.state, e.base_pos, e.base_lin_vel, s, self.c_ref, "crawl", phase0, r.after.tau
+        )

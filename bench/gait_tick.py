@@ -50,7 +50,7 @@ def record(seconds: float) -> dict:
     ws = WalkerState(np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(3))
     for i in range(round(seconds / DT)):
         t = i * DT
-        m = sim.state()
+        m = sim.read()
         imu = sim.imu()
         e = est.update(imu, m.q, m.dq, m.foot_contact)
         ws.position, ws.quat_xyzw, ws.lin_vel, ws.ang_vel = (
@@ -61,7 +61,8 @@ def record(seconds: float) -> dict:
         )
         cmd = VelocityCommand(min(0.5, max(0.0, t - 0.5)), 0.0, 0.0, Gait.trot)
         out = walker.step(t, ws, m.q, cmd)
-        sim.apply(out, DT)
+        sim.send(out)
+        sim.advance(DT)
         R = pin.Quaternion(e.base_quat[3], *e.base_quat[:3]).toRotationMatrix()
         rec["cmd"].append(cmd)
         rec["base"].append(BaseState(e.base_pos, float(np.arctan2(R[1, 0], R[0, 0])), e.base_lin_vel, 0.0))

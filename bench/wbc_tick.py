@@ -64,9 +64,10 @@ def drive_into(ctl: TeleopController, sim: MujocoSim, strategy: str) -> float:
     t = 0.0
     for _ in range(10000):
         cmd = ctl.step(
-            t, OperatorFrame(t, _hand(0), HandPose(np.zeros(3), np.eye(3)), None, rf, lf), sim.state()
+            t, sim.read(), OperatorFrame(t, _hand(0), HandPose(np.zeros(3), np.eye(3)), None, rf, lf)
         )
-        sim.apply(cmd, ctl.config.dt)
+        sim.send(cmd)
+        sim.advance(ctl.config.dt)
         t += ctl.config.dt
         s = ctl.strategy
         if s.name == strategy and getattr(s, "phase", "teleop") == "teleop":
@@ -87,12 +88,13 @@ def bench_ours(strategy: str, ticks: int) -> dict[str, dict[str, float]]:
     wbc, tick = [], []
     for i in range(ticks):
         frame = OperatorFrame(t, _hand(i), HandPose(np.zeros(3), np.eye(3)), None, rf, lf)
-        measured = sim.state()
+        measured = sim.read()
         t0 = time.perf_counter()
-        cmd = ctl.step(t, frame, measured)
+        cmd = ctl.step(t, measured, frame)
         t1 = time.perf_counter()
         tick.append(t1 - t0)
-        sim.apply(cmd, ctl.config.dt)
+        sim.send(cmd)
+        sim.advance(ctl.config.dt)
         wbc.append((ctl.kin_update_us + ctl.qp_solve_us) * 1e-6)  # timed inside the tick
         t += ctl.config.dt
     if ctl.strategy_name != strategy:

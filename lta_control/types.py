@@ -26,8 +26,10 @@ class JointCommand:
 class MeasuredState:
     """Robot state as a backend reports it (world frame, m, rad).
 
-    base_quat is x-y-z-w. Joint arrays are in ``RobotDescription.joints`` order.
-    foot_contact follows ``FOOT_ORDER``.
+    t is the backend's own time stamp, s. base_quat is x-y-z-w. Joint arrays are in
+    ``RobotDescription.joints`` order. foot_contact and foot_force follow ``FOOT_ORDER``.
+    tau: the joint torques last applied, N m; imu: the IMU sample taken with this state;
+    foot_force: normal contact force per foot, N (None where a backend has no such sensor).
     """
 
     t: float
@@ -38,6 +40,13 @@ class MeasuredState:
     q: np.ndarray
     dq: np.ndarray
     foot_contact: np.ndarray
+    tau: np.ndarray | None = None
+    imu: ImuSample | None = None
+    foot_force: np.ndarray | None = None
+
+    def configuration(self) -> np.ndarray:
+        """pinocchio configuration [base xyz, quat xyzw, joints] of the measured robot."""
+        return np.concatenate((self.base_pos, self.base_quat, self.q))
 
 
 @dataclass(frozen=True)

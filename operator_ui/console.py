@@ -11,14 +11,15 @@ import threading
 import time
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import trimesh
 import viser
+from scipy.spatial.transform import Rotation
 from viser import uplot
 
-from app.service import Snapshot
+from app.backends.base import ScenePrimitive
 from app.service_process import ServiceProcess
+from app.snapshot import Snapshot
 from lta_control.teleop.hand_code import STRATEGY_CODES
 from mocap_adapters.virtual_hands import RIGHT_HOME
 from operator_ui.robot_meshes import body_meshes
@@ -69,18 +70,18 @@ def _legend() -> str:
     return "\n".join(rows)
 
 
-def _primitive(typ: int, size: np.ndarray) -> trimesh.Trimesh | None:
-    """Mesh of a MuJoCo primitive geom in its own frame (None: plane or unsupported)."""
-    G = mujoco.mjtGeom
-    if typ == G.mjGEOM_BOX:
+def _primitive(p: ScenePrimitive) -> trimesh.Trimesh | None:
+    """Mesh of a scene primitive in its own frame (None: an unsupported shape)."""
+    size = np.asarray(p.size, dtype=float)
+    if p.shape == "box":
         return trimesh.creation.box(extents=2 * size)
-    if typ == G.mjGEOM_SPHERE:
+    if p.shape == "sphere":
         return trimesh.creation.icosphere(subdivisions=2, radius=float(size[0]))
-    if typ == G.mjGEOM_CAPSULE:
+    if p.shape == "capsule":
         return trimesh.creation.capsule(height=2 * float(size[1]), radius=float(size[0]), count=[12, 12])
-    if typ == G.mjGEOM_CYLINDER:
+    if p.shape == "cylinder":
         return trimesh.creation.cylinder(radius=float(size[0]), height=2 * float(size[1]), sections=16)
-    if typ == G.mjGEOM_ELLIPSOID:
+    if p.shape == "ellipsoid":
         m = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
         m.apply_scale(size)
         return m
@@ -127,7 +128,7 @@ class Console:
         # load (merged, decimated: robot_meshes), else the body's primitive geoms merged.
         # The browser then gets ~25 pose updates per redraw instead of one per geom.
         try:
-            meshes, problems = body_meshes(info.robot, list(info.body_names))
+            meshes, problems = body_meshes(info.robot, list(info.scene.body_names))
         except Exception as exc:  # never let drawing stop the console: primitives instead
             meshes, problems = {}, [f"robot meshes: {type(exc).__name__}: {exc}"]
         for msg in problems:
@@ -135,19 +136,19 @@ class Console:
         self.mesh_bodies = len(meshes)
         parts: dict[int, list[trimesh.Trimesh]] = {}
         colours: dict[int, tuple[int, int, int]] = {}
-        for g in range(len(info.geom_type)):
-            b = int(info.geom_bodyid[g])
+        for prim in info.scene.primitives:
+            b = prim.body
             if b in meshes:
                 continue
-            mesh = _primitive(int(info.geom_type[g]), info.geom_size[g])
+            mesh = _primitive(prim)
             if mesh is None:
                 continue
             T = np.eye(4)
-            T[:3, :3] = trimesh.transformations.quaternion_matrix(info.geom_quat[g])[:3, :3]
-            T[:3, 3] = info.geom_pos[g]
+            T[:3, :3] = trimesh.transformations.quaternion_matrix(prim.quat_wxyz)[:3, :3]
+            T[:3, 3] = prim.pos
             mesh.apply_transform(T)
             parts.setdefault(b, []).append(mesh)
-            colours.setdefault(b, tuple(int(255 * c) for c in info.geom_rgba[g][:3]))
+            colours.setdefault(b, tuple(int(255 * c) for c in prim.rgba[:3]))
         self._bodies: list[tuple[int, viser.SceneNodeHandle]] = []
         for b, bm in meshes.items():
             h = s.add_mesh_simple(f"/robot/b{b}", bm.vertices, bm.faces, color=bm.rgb, **_NO_SHADOW)
@@ -348,11 +349,10 @@ class Console:
         self._set_hand(p, self.hand_gizmo.wxyz)
 
     def _set_hand(self, p: np.ndarray, wxyz) -> None:
-        q = np.asarray(wxyz, dtype=float)
-        R = np.empty(9)
-        mujoco.mju_quat2Mat(R, q)
+        w, x, y, z = (float(c) for c in wxyz)
+        R = Rotation.from_quat([x, y, z, w]).as_matrix()  # the gizmo's unit quaternion
         self._hand_p = np.array(p, dtype=float)
-        self.service.submit("hand", (self._hand_p.copy(), R.reshape(3, 3)))
+        self.service.submit("hand", (self._hand_p.copy(), R))
 
     # -- update thread --------------------------------------------------------------------
     def start(self) -> None:
@@ -387,8 +387,8 @@ class Console:
     def draw(self, snap: Snapshot) -> None:
         with self.server.atomic():
             for b, h in self._bodies:
-                h.position = tuple(snap.body_xpos[b])
-                h.wxyz = tuple(snap.body_xquat[b])
+                h.position = tuple(snap.body_pos[b])
+                h.wxyz = tuple(snap.body_quat_wxyz[b])
             if snap.ee_target is not None:
                 self.ee_target.position = tuple(snap.ee_target)
                 self.ee_target.visible = True

@@ -66,7 +66,7 @@ class Driver:
         self.names: list[str] = []
 
     def tick(self, frame: OperatorFrame | None) -> JointCommand:
-        cmd = self.ctl.step(self.t, frame)
+        cmd = self.ctl.step(self.t, None, frame)
         self.cmds.append(cmd)
         self.names.append(self.ctl.strategy_name)
         self.i += 1

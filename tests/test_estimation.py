@@ -73,7 +73,7 @@ class Recorder:
         self.rows: dict[str, list] = {k: [] for k in Recording.__dataclass_fields__}
 
     def add(self, sim: MujocoSim) -> None:
-        s, imu = sim.state(), sim.imu()
+        s, imu = sim.read(), sim.imu()
         for k, v in (
             ("t", s.t),
             ("gyro", imu.gyro),
@@ -101,7 +101,7 @@ def make_sim(desc: RobotDescription) -> tuple[TeleopController, MujocoSim]:
 def record_push(desc: RobotDescription, seconds: float, amp: float = 1.0) -> Recording:
     """Stand on the home PD command; from 0.5 s ramp in sinusoidal trunk pushes (per kg of robot)."""
     ctl, sim = make_sim(desc)
-    cmd = ctl.step(0.0, None, sim.state())  # TS0: a constant hold command
+    cmd = ctl.step(0.0, sim.read(), None)  # TS0: a constant hold command
     bid = sim.model.body(desc.base_frame).id
     mass = float(sim.model.body_subtreemass[bid])
     w = 2 * np.pi * np.array([0.4, 0.3, 0.0, 0.9, 0.55, 0.35])  # Hz -> rad/s
@@ -111,7 +111,8 @@ def record_push(desc: RobotDescription, seconds: float, amp: float = 1.0) -> Rec
         t = i * DT
         ramp = min(1.0, max(0.0, (t - 0.5) / 1.0))
         sim.data.xfrc_applied[bid] = ramp * a * np.sin(w * t)
-        sim.apply(cmd, DT)
+        sim.send(cmd)
+        sim.advance(DT)
         rec.add(sim)
     return rec.done()
 
@@ -132,7 +133,8 @@ def record_crawl(desc: RobotDescription, seconds: float) -> Recording:
             dp = np.array([0.07, 0.0, 0.0]) if t > 1.0 else np.zeros(3)
             hand = HandPose(HAND0.position + dp, np.eye(3))
             frame = OperatorFrame(t, hand, LEFT_HAND, None, flexion("10110"), flexion("11111"))
-        sim.apply(ctl.step(t, frame, sim.state()), DT)
+        sim.send(ctl.step(t, sim.read(), frame))
+        sim.advance(DT)
         rec.add(sim)
     assert ctl.strategy_name == "TS4"
     return rec.done()

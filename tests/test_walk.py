@@ -162,7 +162,7 @@ def test_ts4_trots_after_the_right_hand_and_stops_on_four_feet():
     sim = MujocoSim(desc, np.concatenate([q0[:7], ctl.frames.joints_of(q0)]))
     hand0 = np.array([0.35, -0.25, 0.25])
     left = HandPose(np.array([0.35, 0.25, 0.25]), np.eye(3))
-    x0 = sim.state().base_pos[0]
+    x0 = sim.read().base_pos[0]
     x_stop = None
     for i in range(round(9.0 / 0.002)):
         t = i * 0.002
@@ -171,14 +171,15 @@ def test_ts4_trots_after_the_right_hand_and_stops_on_four_feet():
         hand = HandPose(hand0 + dp, np.eye(3))
         codes = ("10110", "11111") if ts4 else ("00000", "00000")
         frame = OperatorFrame(t, hand, left, None, flex(codes[0]), flex(codes[1]))
-        m = sim.state()
-        sim.apply(ctl.step(t, frame, m), 0.002)
+        m = sim.read()
+        sim.send(ctl.step(t, m, frame))
+        sim.advance(0.002)
         if abs(t - 7.0) < 1e-9:
-            x_stop = sim.state().base_pos[0]
+            x_stop = sim.read().base_pos[0]
         assert m.base_pos[2] > 0.35, f"fell at t={t:.2f}"
     names = [n for n, _ in ctl.transitions]
     assert "TS4" in names and names[-1] == "TS0"
-    m = sim.state()
+    m = sim.read()
     # 0.3 m/s for 4 s (less the ramp of the gait start): well over a metre.
     assert m.base_pos[0] - x0 > 0.8
     assert m.foot_contact.all()
@@ -226,7 +227,7 @@ def test_ts4_walk_after_ts1_keeps_the_arm_where_teleop_left_it():
         for _ in range(round(dur / 0.002)):
             ramp = min(1.0, t / 1.0)
             hand = HandPose(hand0 + np.array([dx * ramp, 0.0, 0.0]), np.eye(3))
-            ctl.step(t, OperatorFrame(t, hand, left, None, flex(right_code), flex(left_code)))
+            ctl.step(t, None, OperatorFrame(t, hand, left, None, flex(right_code), flex(left_code)))
             t += 0.002
             if ctl.strategy_name == "TS4":
                 M_b = ctl.kin.placement(ctl.frames.base)

@@ -1,5 +1,10 @@
 """In-process MuJoCo simulation backend: 1 kHz physics with joint PD.
 
+Implements :class:`~app.backends.base.SimulatedBackend`: ``read()`` the measured
+state, ``send(cmd)`` a joint command (clipped to the joint range and effort limits),
+``advance(dt)`` the physics on it. Nothing outside ``app/backends/`` (and the model
+generation in ``robots/``) imports ``mujoco``.
+
 The controller's :class:`~lta_control.types.JointCommand` is held for the
 controller period and the PD law runs every physics step (1 kHz):
 ``τ = kp (q_d + q̇_d·Δ - q) + kd (q̇_d - q̇) + τ_ff``, clipped to the effort limit.
@@ -26,8 +31,18 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from app.backends.base import BackendMode, BodyPoses, SceneDescription, ScenePrimitive
 from lta_control.types import ImuSample, JointCommand, MeasuredState
 from robots.description import FOOT_ORDER, RobotDescription
+
+_SHAPES = {
+    mujoco.mjtGeom.mjGEOM_BOX: "box",
+    mujoco.mjtGeom.mjGEOM_SPHERE: "sphere",
+    mujoco.mjtGeom.mjGEOM_CAPSULE: "capsule",
+    mujoco.mjtGeom.mjGEOM_CYLINDER: "cylinder",
+    mujoco.mjtGeom.mjGEOM_ELLIPSOID: "ellipsoid",
+}
+_SIZE_DIMS = {"box": 3, "sphere": 1, "capsule": 2, "cylinder": 2, "ellipsoid": 3}
 
 
 class MujocoSim:
@@ -56,6 +71,11 @@ class MujocoSim:
                 f"{[n for n, a in zip(names, self._act, strict=True) if a < 0]}"
             )
         self._effort = np.array([j.effort for j in desc.joints])
+        self._lower = np.array([j.lower for j in desc.joints])
+        self._upper = np.array([j.upper for j in desc.joints])
+        self._names = tuple(names)
+        self._cmd: JointCommand | None = None
+        self._connected = False
         # motor -> affine PD servo (see module docstring); gains are written per command.
         a = self._act
         m.actuator_gaintype[a] = mujoco.mjtGain.mjGAIN_FIXED
@@ -89,23 +109,107 @@ class MujocoSim:
         d.qpos[self._jq] = q_pin_joints[7:]
         mujoco.mj_forward(self.model, d)
 
+    # -- Backend ----------------------------------------------------------------------------
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return self._names
+
+    @property
+    def mode(self) -> BackendMode:
+        return BackendMode.RUN  # the in-process simulation applies every command
+
+    def connect(self) -> None:
+        self._connected = True
+
+    def close(self) -> None:
+        self._connected = False
+
+    def __enter__(self) -> MujocoSim:
+        self.connect()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
     @property
     def time(self) -> float:
         return float(self.data.time)
 
-    def apply(self, cmd: JointCommand, duration: float) -> None:
-        """Run the PD loop on ``cmd`` for ``duration`` seconds of physics."""
-        d, m, a = self.data, self.model, self._act
-        steps = max(1, round(duration / self.dt))
-        m.actuator_gainprm[a, 0] = cmd.kp
-        m.actuator_biasprm[a, 1] = -cmd.kp
-        m.actuator_biasprm[a, 2] = -cmd.kd
-        m.actuator_biasprm[a, 0] = cmd.kd * cmd.dq + cmd.tau_ff
+    def send(self, cmd: JointCommand) -> JointCommand:
+        """Hold ``cmd`` as the PD set-point from now on; returns what is used: ``q`` clipped
+        to the joint range. The feed-forward is not clipped on its own: the drive clips the
+        *total* torque (PD + feed-forward) to the effort limit every physics step, as a real
+        drive does; clipping ``tau_ff`` first would change what a saturated joint gets."""
+        q = np.clip(cmd.q, self._lower, self._upper)
+        sent = JointCommand(q=q, dq=cmd.dq, tau_ff=cmd.tau_ff, kp=cmd.kp, kd=cmd.kd)
+        m, a = self.model, self._act
+        m.actuator_gainprm[a, 0] = sent.kp
+        m.actuator_biasprm[a, 1] = -sent.kp
+        m.actuator_biasprm[a, 2] = -sent.kd
+        m.actuator_biasprm[a, 0] = sent.kd * sent.dq + sent.tau_ff
+        self._cmd = sent
+        return sent
+
+    def advance(self, dt: float) -> None:
+        """Run the PD loop on the last command for ``dt`` seconds of physics (one
+        ``mj_step`` call), its set-point advanced along q̇_d to mid-period."""
+        cmd = self._cmd
+        if cmd is None:
+            raise RuntimeError("MujocoSim.advance: no command sent yet")
+        d, a = self.data, self._act
+        steps = max(1, round(dt / self.dt))
         d.ctrl[a] = cmd.q + cmd.dq * (0.5 * steps * self.dt)
-        mujoco.mj_step(m, d, steps)
+        mujoco.mj_step(self.model, d, steps)
         self.tau = d.actuator_force[a].copy()  # last step's clipped torque, N m
 
-    def state(self) -> MeasuredState:
+    def read(self) -> MeasuredState:
+        """The simulated robot's state with its IMU sample, torques and foot forces."""
+        m = self._state()
+        m.tau = self.tau.copy()
+        m.imu = self.imu()
+        m.foot_force = self.foot_forces()
+        return m
+
+    def scene(self) -> SceneDescription:
+        """The MJCF's bodies and primitive geoms, in neutral terms (planes left out)."""
+        m = self.model
+        prims = []
+        for g in range(m.ngeom):
+            shape = _SHAPES.get(mujoco.mjtGeom(m.geom_type[g]))
+            if shape is None:
+                continue
+            prims.append(
+                ScenePrimitive(
+                    body=int(m.geom_bodyid[g]),
+                    shape=shape,  # type: ignore[arg-type]
+                    size=tuple(float(x) for x in m.geom_size[g][: _SIZE_DIMS[shape]]),
+                    pos=tuple(float(x) for x in m.geom_pos[g]),  # type: ignore[arg-type]
+                    quat_wxyz=tuple(float(x) for x in m.geom_quat[g]),  # type: ignore[arg-type]
+                    rgba=tuple(float(x) for x in m.geom_rgba[g]),  # type: ignore[arg-type]
+                )
+            )
+        return SceneDescription(tuple(m.body(i).name for i in range(m.nbody)), tuple(prims))
+
+    def body_poses(self) -> BodyPoses:
+        return BodyPoses(self.data.xpos.copy(), self.data.xquat.copy())
+
+    def render(self, camera: str, width: int, height: int) -> np.ndarray:
+        """RGB (height, width, 3) uint8 from the MJCF camera ``camera`` (or ``"free"``)."""
+        renderer = self.__dict__.get("_renderer")
+        if renderer is None or (renderer.width, renderer.height) != (width, height):
+            renderer = self._renderer = mujoco.Renderer(self.model, height, width)
+        renderer.update_scene(self.data, camera=-1 if camera == "free" else camera)
+        return renderer.render()
+
+    # -- simulation-only ---------------------------------------------------------------------
+    def scale_floor_friction(self, factor: float) -> None:
+        """Multiply the sliding friction of every ground plane by ``factor``."""
+        m = self.model
+        for g in range(m.ngeom):
+            if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
+                m.geom_friction[g, 0] *= factor
+
+    def _state(self) -> MeasuredState:
         d = self.data
         fq, fv = self._free_q, self._free_v
         qpos, qvel = d.qpos, d.qvel

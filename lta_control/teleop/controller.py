@@ -275,13 +275,10 @@ class TeleopController:
         )
 
     # -- the tick ----------------------------------------------------------------------
-    def step(
-        self, t: float, frame: OperatorFrame | None, measured: MeasuredState | None = None
-    ) -> JointCommand:
-        """One controller tick at time t (s) with the latest operator frame (None: none arrived).
-
-        ``measured`` (optional) is the robot's state; the controller uses it only to
-        wait for the body to settle before lifting a foot.
+    def step(self, t: float, measured: MeasuredState | None, frame: OperatorFrame | None) -> JointCommand:
+        """One controller tick at time t (s) on the measured state (None: kinematics only,
+        open loop) with the latest operator frame (None: none arrived): the
+        :class:`~lta_control.controller.Controller` seam, whose command is the frame.
         """
         t0 = time.perf_counter()
         self.t = t
