@@ -17,8 +17,8 @@ from typing import IO
 import numpy as np
 import pinocchio as pin
 
+from lta_control.model.robot_frames import RobotFrames
 from lta_control.teleop.controller import TeleopController
-from lta_control.teleop.robot_frames import RobotFrames
 from lta_control.wbc.constraints import signed_margin
 from lta_control.wbc.kinematics import KinematicModel
 from robots.description import FOOT_ORDER, RobotDescription

@@ -21,7 +21,7 @@ from app.metrics import TickInfo
 from app.metrics_worker import InlineMetrics, MetricsProcess, MetricsSetup
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.controller import TeleopController
-from lta_control.teleop.operator_frame import OperatorFrame
+from lta_control.types import OperatorFrame
 from mocap_adapters.bvh import load_bvh
 from mocap_adapters.bvh_source import BvhReplaySource
 from mocap_adapters.skeleton import check_drivable

@@ -24,8 +24,7 @@ from app.loop.runner import ControlLoop, TickRecord
 from app.snapshot import Snapshot
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.controller import TeleopController
-from lta_control.teleop.operator_frame import OperatorFrame
-from lta_control.types import JointCommand, MeasuredState
+from lta_control.types import JointCommand, MeasuredState, OperatorFrame
 from lta_control.wbc.constraints import signed_margin
 from mocap_adapters.axis_stream import AxisLiveSource, LiveStatus, restamp
 from mocap_adapters.bvh import BvhError, load_bvh

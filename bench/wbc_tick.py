@@ -31,7 +31,7 @@ from app.backends.mujoco_sim import MujocoSim
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.controller import TeleopController
 from lta_control.teleop.hand_code import STRATEGY_CODES
-from lta_control.teleop.operator_frame import HandPose, OperatorFrame
+from lta_control.types import HandPose, OperatorFrame
 from robots import registry
 from robots.description import FOOT_ORDER
 

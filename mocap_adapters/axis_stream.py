@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lta_control.teleop.operator_frame import OperatorFrame
+from lta_control.types import OperatorFrame
 from mocap_adapters.bvh import BvhClip, load_bvh
 from mocap_adapters.frame_converter import FrameConverter
 

@@ -37,7 +37,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
-from lta_control.teleop.operator_frame import HandPose, OperatorFrame
+from lta_control.types import HandPose, OperatorFrame
 from mocap_adapters.bvh import BvhClip, load_bvh
 from mocap_adapters.skeleton import Side, SkeletonMap, map_skeleton
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lta_control.teleop.operator_frame import HandPose, OperatorFrame
+from lta_control.types import HandPose, OperatorFrame
 from mocap_adapters.bvh import BvhClip
 from mocap_adapters.skeleton import SkeletonMap, map_skeleton
 

@@ -38,7 +38,7 @@ from typing import Literal
 
 import numpy as np
 
-from lta_control.teleop.operator_frame import DIGITS
+from lta_control.types import DIGITS
 from mocap_adapters.bvh import BvhClip
 
 __all__ = ["SkeletonMap", "check_drivable", "map_skeleton"]

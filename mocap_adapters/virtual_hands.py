@@ -10,8 +10,7 @@ import threading
 
 import numpy as np
 
-from lta_control.teleop.hand_code import Code, code
-from lta_control.teleop.operator_frame import HandPose, OperatorFrame
+from lta_control.types import Code, HandPose, OperatorFrame, code
 
 #: Flexion (rad) written for a closed / open digit: well past the decoder's
 #: close (0.9, thumb 0.6) and open (0.5, thumb 0.3) thresholds.

@@ -14,8 +14,7 @@ import pytest
 
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.controller import TeleopController
-from lta_control.teleop.operator_frame import HandPose, OperatorFrame
-from lta_control.types import JointCommand
+from lta_control.types import HandPose, JointCommand, OperatorFrame
 from lta_control.wbc.constraints import HaltConstraint
 from robots import registry
 from robots.description import FOOT_ORDER

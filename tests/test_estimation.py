@@ -39,8 +39,7 @@ from lta_control.estimation.state_estimator import (
     StateEstimator,
 )
 from lta_control.teleop.controller import TeleopController
-from lta_control.teleop.operator_frame import HandPose, OperatorFrame
-from lta_control.types import ImuSample
+from lta_control.types import HandPose, ImuSample, OperatorFrame
 from robots import registry
 from robots.description import FOOT_ORDER, RobotDescription
 

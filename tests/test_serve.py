@@ -131,12 +131,13 @@ def test_a_stalled_loop_reports_its_missed_periods():
         time.sleep(0.15)  # the stimulus: a 150 ms stall of the loop process
     finally:
         os.kill(loop, signal.SIGCONT)
+    # the timing figures are refreshed once per 500 ticks
     after = s.ticks_after(1000, "1000 more ticks")
     assert after["deadline_misses"] - before["deadline_misses"] >= 60, (before, after["deadline_misses"])
     assert after["timing"]["skipped_periods"] >= 60
-    # wherever in the tick the stop fell (its work, its rest, its book-keeping)
-    over = [m["over_us"] for m in after["timing"]["recent_misses"]]
-    assert max(over) > 100_000, after["timing"]["recent_misses"]
+    # wherever in the tick the stop fell (its work, its rest, its book-keeping); the last
+    # 64 misses may no longer hold it on a busy host (the loop sleeps, and misses more)
+    assert after["timing"]["over_us_max"] > 100_000, after["timing"]
 
 
 def test_live_suit_stream_drives_the_robot_and_a_stalled_or_dropped_stream_holds_it():

@@ -18,7 +18,7 @@ from lta_control.teleop.hand_code import (
     lookup,
 )
 from lta_control.teleop.mapping import RelativePoseMap, yaw_rotation
-from lta_control.teleop.operator_frame import HandPose
+from lta_control.types import HandPose
 
 #: Thesis Table 3.1, left and right hand (thumb..pinky, 1 = closed). TS3b's cell is
 #: empty in the thesis; the project fills it with 00001 (hand_code module docstring).

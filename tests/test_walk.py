@@ -150,7 +150,7 @@ def test_ts4_trots_after_the_right_hand_and_stops_on_four_feet():
     from app.backends.mujoco_sim import MujocoSim
     from lta_control.teleop.config import TeleopConfig
     from lta_control.teleop.controller import TeleopController
-    from lta_control.teleop.operator_frame import HandPose, OperatorFrame
+    from lta_control.types import HandPose, OperatorFrame
     from robots import registry
 
     def flex(code: str) -> np.ndarray:
@@ -210,7 +210,7 @@ def test_ts4_walk_after_ts1_keeps_the_arm_where_teleop_left_it():
 
     from lta_control.teleop.config import TeleopConfig
     from lta_control.teleop.controller import TeleopController
-    from lta_control.teleop.operator_frame import HandPose, OperatorFrame
+    from lta_control.types import HandPose, OperatorFrame
     from robots import registry
 
     def flex(code: str) -> np.ndarray:

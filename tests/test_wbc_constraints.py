@@ -13,7 +13,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from lta_control.teleop.robot_frames import RobotFrames
+from lta_control.model.robot_frames import RobotFrames
 from lta_control.wbc.constraints import (
     ComPolygonConstraint,
     HaltConstraint,

@@ -12,7 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from lta_control.teleop.robot_frames import RobotFrames
+from lta_control.model.robot_frames import RobotFrames
 from lta_control.wbc.constraints import ComPolygonConstraint, HaltConstraint, support_halfplanes
 from lta_control.wbc.kinematics import KinematicModel
 from lta_control.wbc.manipulability import Limb, ManipulabilityGradient, limb_manipulability

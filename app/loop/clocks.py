@@ -108,6 +108,7 @@ class PacedClock:
         self._late_hist = np.zeros(_BINS, dtype=np.int64)
         self._work_max = 0.0
         self._late_max = 0.0
+        self._over_max = 0.0  # the furthest past its deadline any tick ended, µs
         # The last missed deadlines: (loop time s, wake-up lateness µs, work µs wall, work µs
         # of this thread's CPU time, µs past the deadline when the tick ended). Wall ≫ CPU
         # means the thread was not running (preempted, or the VM's vCPU taken by the host);
@@ -165,7 +166,9 @@ class PacedClock:
         deadline, dt = self._deadline, self.period_s
         if now > deadline:
             self.deadline_misses += 1
-            self._misses.append((self._t, self._late, self._work, self._work_cpu, (now - deadline) * 1e6))
+            over = (now - deadline) * 1e6
+            self._over_max = max(self._over_max, over)
+            self._misses.append((self._t, self._late, self._work, self._work_cpu, over))
             # A whole period or more lost (the host took the vCPU, a debugger stopped us):
             # skip those periods, each counted as missed, rather than run their ticks back
             # to back (as ros2_control's loop does). A real robot must not get a burst of
@@ -208,6 +211,7 @@ class PacedClock:
             "work_us": stats(self._work_hist, self._work_max),
             "late_us": stats(self._late_hist, self._late_max),
             "skipped_periods": self.skipped_periods,
+            "over_us_max": round(self._over_max),
             "cpu_share": round(g.share, 4),
             "cpu_share_max": round(g.share_max, 4),
             "rest_us": round(g.rest_s * 1e6, 1),

@@ -56,7 +56,7 @@ from lta_control.gait.scheduler import (
     SchedulerConfig,
     VelocityCommand,
 )
-from lta_control.teleop.robot_frames import RobotFrames
+from lta_control.model.robot_frames import RobotFrames
 from lta_control.types import JointCommand
 from lta_control.wbc.constraints import HaltConstraint
 from lta_control.wbc.errors import InfeasibleQPError

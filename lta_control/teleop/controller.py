@@ -25,14 +25,13 @@ import pinocchio as pin
 
 from lta_control.gait.gait_table import Gait
 from lta_control.gait.static_crawl import StaticCrawl
+from lta_control.model.robot_frames import RobotFrames
 from lta_control.policies.kinematic_walker import KinematicWalker
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.hand_code import Selection, StrategySelector
 from lta_control.teleop.mapping import yaw_rotation
-from lta_control.teleop.operator_frame import HandPose, OperatorFrame
-from lta_control.teleop.robot_frames import RobotFrames
 from lta_control.teleop.strategies import ALL, POS, Strategy, make_strategy
-from lta_control.types import JointCommand, MeasuredState
+from lta_control.types import HandPose, JointCommand, MeasuredState, OperatorFrame
 from lta_control.wbc.constraints import ComPolygonConstraint, HaltConstraint
 from lta_control.wbc.errors import InfeasibleQPError
 from lta_control.wbc.feedforward import GravityFeedForward

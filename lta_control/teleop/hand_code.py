@@ -25,15 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-Code = tuple[int, int, int, int, int]
-
-
-def code(s: str) -> Code:
-    """'01111' -> (0, 1, 1, 1, 1)."""
-    if len(s) != 5 or set(s) - {"0", "1"}:
-        raise ValueError(f"hand code must be 5 digits of 0/1, got {s!r}")
-    return tuple(int(c) for c in s)  # type: ignore[return-value]
-
+from lta_control.types import Code, code
 
 #: (left, right) -> strategy name. Thesis Table 3.1 (+ TS3b filled, see module docstring).
 STRATEGY_CODES: dict[tuple[Code, Code], str] = {

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from lta_control.teleop.operator_frame import HandPose
+from lta_control.types import HandPose
 
 
 def yaw_rotation(R: np.ndarray) -> np.ndarray:

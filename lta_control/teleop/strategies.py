@@ -10,7 +10,6 @@ driven to a safe end by :meth:`Strategy.finish` before the next one starts.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,13 +18,10 @@ from lta_control.gait.scheduler import VelocityCommand
 from lta_control.gait.static_crawl import StaticCrawl
 from lta_control.policies.kinematic_walker import KinematicWalker, WalkerConfig, WalkerState
 from lta_control.teleop.mapping import RelativePoseMap, yaw_rotation
-from lta_control.teleop.operator_frame import HandPose
-from lta_control.types import JointCommand
+from lta_control.teleop.strategy_context import StrategyContext
+from lta_control.types import HandPose, JointCommand
 from lta_control.wbc.constraints import HaltConstraint, shift_target, signed_margin
 from lta_control.wbc.tasks import ComTask, FrameTask, PostureTask
-
-if TYPE_CHECKING:
-    from lta_control.teleop.controller import TeleopController
 
 POS = np.array([1, 1, 1, 0, 0, 0], dtype=bool)
 ORI = np.array([0, 0, 0, 1, 1, 1], dtype=bool)
@@ -55,7 +51,7 @@ class Strategy:
     #: solve the QP this tick? TS0 sends no reference: the IK state is frozen.
     solves = True
 
-    def __init__(self, ctl: TeleopController, name: str) -> None:
+    def __init__(self, ctl: StrategyContext, name: str) -> None:
         self.ctl = ctl
         self.name = name
         self.finishing = False
@@ -358,9 +354,7 @@ class Foot(Strategy):
         self.com_goal = np.array([feet[k][:2] for k in c.all_feet]).mean(axis=0)
 
 
-def _hand_velocity(
-    c: TeleopController, hand_map: RelativePoseMap, hand: HandPose
-) -> tuple[np.ndarray, float]:
+def _hand_velocity(c: StrategyContext, hand_map: RelativePoseMap, hand: HandPose) -> tuple[np.ndarray, float]:
     """TS4's command from the right hand's offset since its anchor: (v_xy (m/s, base-yaw
     frame), ω_z (rad/s)), the position offset past ``ts4_deadband`` times the TS4 gains."""
     cfg = c.config
@@ -511,7 +505,7 @@ STRATEGY_CLASSES: dict[str, type[Strategy]] = {
 }
 
 
-def make_strategy(ctl: TeleopController, name: str) -> Strategy:
+def make_strategy(ctl: StrategyContext, name: str) -> Strategy:
     cls = STRATEGY_CLASSES.get(name)
     if name == "TS4" and ctl.config.ts4_gait != "crawl":
         cls = GaitWalk

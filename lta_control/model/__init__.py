@@ -1,0 +1,1 @@
+"""The robot model both teleoperation and policies use: frames, joints, kinematic indices."""

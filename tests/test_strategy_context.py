@@ -1,0 +1,42 @@
+"""The strategies' view of the controller (``StrategyContext``) is the whole contract:
+the controller provides every member, and the strategies use no other."""
+
+from __future__ import annotations
+
+import ast
+import inspect
+from pathlib import Path
+
+from lta_control.teleop import strategies
+from lta_control.teleop.controller import TeleopController
+from lta_control.teleop.strategy_context import StrategyContext
+from robots import registry
+
+
+def _members() -> set[str]:
+    names = set(StrategyContext.__annotations__)
+    names |= {n for n, v in vars(StrategyContext).items() if inspect.isfunction(v) and not n.startswith("_")}
+    return names
+
+
+def test_the_teleop_controller_provides_every_member_of_the_context():
+    ctl = TeleopController(registry.get("b1_z1"))
+    missing = sorted(n for n in _members() if not hasattr(ctl, n))
+    assert missing == []
+
+
+def test_strategies_touch_the_controller_only_through_the_context():
+    """Every attribute read or written on a controller-typed name in strategies.py (``ctl``,
+    ``c``, ``self.ctl``) is a member of StrategyContext."""
+    tree = ast.parse(Path(strategies.__file__).read_text())
+    used: set[str] = set()
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Attribute):
+            continue
+        v = node.value
+        if (isinstance(v, ast.Name) and v.id in ("ctl", "c")) or (
+            isinstance(v, ast.Attribute) and v.attr == "ctl" and isinstance(v.value, ast.Name)
+        ):
+            used.add(node.attr)
+    assert used, "found no controller accesses: the check would pass vacuously"
+    assert sorted(used - _members()) == []
