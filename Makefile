@@ -39,7 +39,7 @@ bench: install browser
 
 # The README's console screenshot, taken by the console test in headless Chromium.
 screenshot: install browser
-	LTA_SCREENSHOT=$(CURDIR)/docs/console.png $(PY) -m pytest -q tests/test_console.py -k renders
+	LTA_SCREENSHOT=$(CURDIR)/docs/console.png $(PY) -m pytest -q tests/operator_ui/test_console.py -k renders
 
 sample-clip: install
 	$(PY) recordings/make_sample_clip.py --out recordings/sample_all_strategies.bvh

@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from lta_control.model.robot_frames import RobotFrames
-from lta_control.teleop.controller import TeleopController
+from lta_control.teleop.tick_record import TeleopTick
 from lta_control.wbc.constraints import signed_margin
 from lta_control.wbc.kinematics import KinematicModel
 from robots.description import FOOT_ORDER, RobotDescription
@@ -134,7 +134,8 @@ def _slip_sq(dp: np.ndarray, R0: np.ndarray, R1: np.ndarray, radius: float) -> f
 
 @dataclass(frozen=True)
 class TickInfo:
-    """What the report needs from the controller at one tick (plain data: it crosses processes).
+    """What the report needs of the controller's :class:`TeleopTick` (plain data, packed
+    into arrays to cross to the metrics worker).
 
     strategy: active strategy name; finishing: it is running its exit phase.
     ee_target: (3,) EE target (m, world) or None; stance: locked feet;
@@ -150,16 +151,16 @@ class TickInfo:
     qp_us: float
 
     @staticmethod
-    def of(ctl: TeleopController) -> TickInfo:
-        ee = ctl.targets.get("ee")
+    def of(tick: TeleopTick) -> TickInfo:
+        """The report's part of the controller's tick record."""
         return TickInfo(
-            strategy=ctl.strategy_name,
-            finishing=ctl.strategy.finishing,
-            ee_target=None if ee is None else ee[0],
-            stance=ctl.stance,
-            ee_halted="halt:ee" in ctl.ik.constraints,
-            tick_us=ctl.tick_us,
-            qp_us=ctl.qp_solve_us,
+            strategy=tick.strategy,
+            finishing=tick.finishing,
+            ee_target=tick.ee_target,
+            stance=tick.stance,
+            ee_halted=tick.ee_halted,
+            tick_us=tick.tick_us,
+            qp_us=tick.qp_us,
         )
 
 

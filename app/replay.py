@@ -19,8 +19,10 @@ from app.loop.clocks import SimClock
 from app.loop.runner import ControlLoop, TickRecord
 from app.metrics import TickInfo
 from app.metrics_worker import InlineMetrics, MetricsProcess, MetricsSetup
+from lta_control.errors import LtaError
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.controller import TeleopController
+from lta_control.teleop.tick_record import TeleopTick
 from lta_control.types import OperatorFrame
 from mocap_adapters.bvh import load_bvh
 from mocap_adapters.bvh_source import BvhReplaySource
@@ -31,7 +33,7 @@ from robots import registry
 _BLOCK = 250
 
 
-class ReplayError(Exception):
+class ReplayError(LtaError):
     """The clip cannot drive the robot (message says why, naming the file)."""
 
 
@@ -108,8 +110,9 @@ class _MetricsSink:
         self.metrics, self.ctl, self.dt = metrics, ctl, dt
 
     def on_tick(self, rec: TickRecord) -> bool:
-        a = rec.after
-        self.metrics.record(rec.t + self.dt, a.configuration(), a.dq, TickInfo.of(self.ctl))
+        a, tick = rec.after, rec.info
+        assert isinstance(tick, TeleopTick)
+        self.metrics.record(rec.t + self.dt, a.configuration(), a.dq, TickInfo.of(tick))
         return False
 
 

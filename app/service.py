@@ -22,6 +22,7 @@ from app.backends.mujoco_sim import MujocoSim
 from app.loop.clocks import PacedClock
 from app.loop.runner import ControlLoop, TickRecord
 from app.snapshot import Snapshot
+from lta_control.errors import LtaError
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.controller import TeleopController
 from lta_control.types import JointCommand, MeasuredState, OperatorFrame
@@ -43,7 +44,7 @@ DEFAULT_LIVE_TEMPLATE = Path(__file__).resolve().parents[1] / "recordings" / "sa
 TUNABLE = frozenset({"ee_gain", "base_gain", "w_ee", "w_base", "w_com", "w_joint"})
 
 
-class ServiceError(Exception):
+class ServiceError(LtaError):
     """Bad service configuration (unknown robot, undrivable clip, bad mocap spec)."""
 
 
@@ -388,10 +389,12 @@ class ControlService:
         if now - self._rate_t0 >= 1.0:
             self.loop_hz = self._rate_n * self.cfg.publish_every / (now - self._rate_t0)
             self._rate_t0, self._rate_n = now, 0
-        m = ctl._meas_data
-        feet = dict(ctl.measured_feet) if ctl.measured_feet is not None else {}
-        com = ctl.measured_com if ctl.measured_com is not None else ctl.kin.com
-        ee = m.oMf[ctl.frames.ee].translation.copy() if ctl.measured_feet is not None else np.zeros(3)
+        # Measured frames from the controller's last tick record; the strategy, codes and
+        # targets are read live (an e-stop switches to TS0 between ticks).
+        tick = ctl.last_tick
+        feet = dict(tick.feet_measured) if tick is not None and tick.feet_measured is not None else {}
+        com = tick.com_measured if tick is not None and tick.com_measured is not None else ctl.kin.com
+        ee = tick.ee_measured if tick is not None and tick.ee_measured is not None else np.zeros(3)
         margin = None
         if len(ctl.stance) >= 3 and feet:
             margin = signed_margin(com[:2], np.array([feet[k][:2] for k in ctl.stance])) * 1e3

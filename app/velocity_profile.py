@@ -20,12 +20,13 @@ from pathlib import Path
 
 import numpy as np
 
+from lta_control.errors import LtaError
 from lta_control.gait.gait_table import Gait
 
 _GAITS = frozenset(g.value for g in Gait)
 
 
-class ProfileError(ValueError):
+class ProfileError(LtaError, ValueError):
     """The profile spec or file is malformed (message names the spec, or file:line)."""
 
 

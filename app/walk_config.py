@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.backends.mujoco_sim import MujocoSim
+from lta_control.errors import LtaError
 from lta_control.gait.gait_table import Gait
 from lta_control.gait.scheduler import TransitionMethod
 from lta_control.policies.kinematic_walker import WalkerConfig
@@ -18,7 +19,7 @@ MIN_STRIDE_S = 0.1
 GAIT_CHOICES = (*(g.value for g in Gait if g is not Gait.amble_ch4), "crawl", "auto")
 
 
-class WalkError(ValueError):
+class WalkError(LtaError, ValueError):
     """Bad walk options (message names the option)."""
 
 

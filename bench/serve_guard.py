@@ -19,17 +19,16 @@ Medians over the runs, with min and max (this VM's speed moves by ±40 %).
 from __future__ import annotations
 
 import argparse
-import json
 import signal
 import statistics
-import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
+
+from serve_proc import start_serve, write_json  # noqa: E402
 
 from app.service import ControlService, ServeConfig  # noqa: E402
 
@@ -53,28 +52,7 @@ def rate(seconds: float) -> dict:
 
 
 def exit_time() -> dict:
-    import socket
-
-    ports = []
-    for _ in range(2):
-        with socket.socket() as s:
-            s.bind(("127.0.0.1", 0))
-            ports.append(s.getsockname()[1])
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "serve", "--port", str(ports[0]), "--status-port", str(ports[1])],
-        cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-    )  # fmt: skip
-    ready = threading.Event()
-
-    def read() -> None:
-        for line in proc.stdout:  # type: ignore[union-attr]
-            if "console at http://" in line:
-                ready.set()
-
-    threading.Thread(target=read, daemon=True).start()
-    if not ready.wait(120):
-        proc.kill()
-        raise RuntimeError("serve did not start")
+    proc, _, _ = start_serve()
     t0 = time.monotonic()
     proc.send_signal(signal.SIGINT)
     rc = proc.wait(60)
@@ -108,10 +86,7 @@ def main(argv: list[str] | None = None) -> int:
             + ": "
             + ", ".join(f"{k} {v['median']:.4g} [{v['min']:.4g}, {v['max']:.4g}]" for k, v in s.items())
         )
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"runs": runs, "summary": summary}, indent=2))
-        print(f"wrote {args.json}")
+    write_json(args.json, {"runs": runs, "summary": summary})
     return 0
 
 

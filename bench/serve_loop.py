@@ -25,23 +25,15 @@ from __future__ import annotations
 import argparse
 import json
 import signal
-import socket
 import statistics
-import subprocess
-import sys
-import threading
 import time
 import urllib.request
 from pathlib import Path
 
+from serve_proc import start_serve, write_json
+
 REPO = Path(__file__).resolve().parents[1]
 CLIP = REPO / "recordings" / "sample_all_strategies.bvh"
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 def _state(port: int) -> dict:
@@ -81,24 +73,8 @@ def _miss_causes(misses: list[dict]) -> dict[str, int]:
 
 
 def run(seconds: float, robot: str, with_browser: bool, config: Path | None = None) -> dict:
-    port, sport = _free_port(), _free_port()
     extra = ["--config", str(config)] if config is not None else []
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "serve", "--robot", robot, "--port", str(port),
-         "--status-port", str(sport), "--mocap", f"replay:{CLIP}", *extra],
-        cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-    )  # fmt: skip
-    ready = threading.Event()
-
-    def read() -> None:
-        for line in proc.stdout:  # type: ignore[union-attr]
-            if "console at http://" in line:
-                ready.set()
-
-    threading.Thread(target=read, daemon=True).start()
-    if not ready.wait(60):
-        proc.kill()
-        raise RuntimeError("serve did not start")
+    proc, port, sport = start_serve("--robot", robot, "--mocap", f"replay:{CLIP}", *extra, timeout_s=60)
     driver = None
     try:
         if with_browser:
@@ -200,10 +176,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{key}: {s['runs']} runs, misses median {100 * s['miss_fraction_median']:.3f} % "
             f"(min {100 * fr[0]:.3f}, max {100 * fr[-1]:.3f}; {s['runs_under_0.1%']} under 0.1 %)"
         )
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"runs": out, "summary": summary}, indent=2))
-        print(f"wrote {args.json}")
+    write_json(args.json, {"runs": out, "summary": summary})
     return 0
 
 

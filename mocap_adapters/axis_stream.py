@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lta_control.errors import LtaError
 from lta_control.types import OperatorFrame
 from mocap_adapters.bvh import BvhClip, load_bvh
 from mocap_adapters.frame_converter import FrameConverter
@@ -42,7 +43,7 @@ HEADER = 64
 _MAX_TEXT = 1 << 16  # a string record longer than this is garbage (354 values ≈ 4 KB)
 
 
-class AxisFrameError(ValueError):
+class AxisFrameError(LtaError, ValueError):
     """A record that cannot be a frame of the template (message says why)."""
 
 

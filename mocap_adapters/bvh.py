@@ -41,6 +41,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lta_control.errors import LtaError
+
 __all__ = ["CHANNEL_NAMES", "BvhClip", "BvhError", "BvhJoint", "load_bvh", "parse_bvh"]
 
 #: Valid channel names (matched case-insensitively, stored in this spelling).
@@ -57,7 +59,7 @@ _AXIS_INDEX = {"X": 0, "Y": 1, "Z": 2}
 _HEADER_KEYWORDS = "ROOT, JOINT, End Site, OFFSET, CHANNELS, '{', '}', MOTION"
 
 
-class BvhError(ValueError):
+class BvhError(LtaError, ValueError):
     """A BVH file could not be read. The message starts with ``"<path>:<line>: "``."""
 
     def __init__(self, path: str, line: int, message: str) -> None:

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from lta_control.errors import LtaError
 
-class RobotDataError(Exception):
+
+class RobotDataError(LtaError):
     """A robot model cannot be built: missing package data or a malformed/unsupported URDF."""
 
 

@@ -166,3 +166,21 @@ def test_a_cycle_is_found_even_through_a_type_checking_import(tmp_path):
         },
     )
     assert import_cycles(graph) == [["lta_control.a", "lta_control.b"]]
+
+
+def test_every_error_the_packages_define_derives_from_lta_error():
+    import importlib
+    import inspect
+
+    from lta_control.errors import LtaError
+
+    found, bad = [], []
+    for mod in module_imports(REPO):
+        m = importlib.import_module(mod)
+        for name, obj in vars(m).items():
+            if inspect.isclass(obj) and issubclass(obj, Exception) and obj.__module__ == mod:
+                found.append(name)
+                if not issubclass(obj, LtaError):
+                    bad.append(f"{mod}.{name}")
+    assert len(found) >= 10, found  # the walk saw the packages' errors
+    assert bad == []

@@ -40,6 +40,8 @@ class TickRecord(Generic[C]):
     t: controller time at the tick's start, s. state: the measured state the controller
     used; command: the source's input; sent: the command the backend applied (clipped);
     after: the measured state at the tick's end (one period later on a simulator).
+    info: the controller's own record of the tick (its ``last_tick``: e.g.
+    :class:`~lta_control.teleop.tick_record.TeleopTick`), None where it keeps none.
     """
 
     i: int
@@ -48,6 +50,7 @@ class TickRecord(Generic[C]):
     command: C
     sent: JointCommand
     after: MeasuredState
+    info: object | None = None
 
 
 class TickSink(Protocol[C_contra]):
@@ -92,7 +95,9 @@ class ControlLoop(Generic[C]):
                 advance(dt)
             after = backend.read()
             clock.end_work()
-            rec = TickRecord(self.ticks, t, state, command, sent, after)
+            rec = TickRecord(
+                self.ticks, t, state, command, sent, after, getattr(controller, "last_tick", None)
+            )
             self.ticks += 1
             stop = False
             for sink in sinks:

@@ -63,6 +63,8 @@ import numpy as np
 from numpy.lib.stride_tricks import as_strided
 from scipy.linalg import lapack
 
+from lta_control.errors import LtaError
+
 _N = 6  # per-axis state: p, v, f1..f4
 _M = 9  # per-axis measurement rows: v, f_i − p (4), f_i (4, z only)
 # rows of the stacked buffer Z (21, 4): columns world axes x, y, z and an always-zero 4th
@@ -152,7 +154,7 @@ class KalmanConfig:
                 raise ValueError(f"KalmanConfig.{name} must be finite and > 0, got {v}")
 
 
-class KalmanSolveError(RuntimeError):
+class KalmanSolveError(LtaError, RuntimeError):
     """The covariance update was singular (corrupted covariance)."""
 
 

@@ -53,6 +53,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from lta_control.errors import LtaError
 from lta_control.estimation.base_kalman import BaseKalmanFilter, KalmanConfig
 from lta_control.estimation.leg_odometry import LegOdometry
 from lta_control.estimation.orientation_filter import OrientationFilter, OrientationFilterConfig
@@ -62,7 +63,7 @@ from robots.description import RobotDescription
 _BOOL = np.dtype(bool)
 
 
-class EstimationError(Exception):
+class EstimationError(LtaError):
     """Root of the state estimator's errors."""
 
 

@@ -23,8 +23,10 @@ from dataclasses import dataclass
 from enum import StrEnum
 from types import MappingProxyType
 
+from lta_control.errors import LtaError
 
-class GaitError(ValueError):
+
+class GaitError(LtaError, ValueError):
     """Invalid gait data, scheduler configuration or gait request."""
 
 

@@ -31,6 +31,7 @@ from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.hand_code import Selection, StrategySelector
 from lta_control.teleop.mapping import yaw_rotation
 from lta_control.teleop.strategies import ALL, POS, Strategy, make_strategy
+from lta_control.teleop.tick_record import TeleopTick
 from lta_control.types import HandPose, JointCommand, MeasuredState, OperatorFrame
 from lta_control.wbc.constraints import ComPolygonConstraint, HaltConstraint
 from lta_control.wbc.errors import InfeasibleQPError
@@ -110,6 +111,7 @@ class TeleopController:
         self.kin_update_us = 0.0  # pinocchio kinematics + Jacobians, last tick
         self.tick_us = 0.0
         self.measured: MeasuredState | None = None
+        self.last_tick: TeleopTick | None = None  # what the last step did (sinks read it)
         self.walk_crawl: StaticCrawl | None = None  # crawl_step's planner (no operator)
         self._foot_orientation = True
         self._hold_tick = False  # skip the solve this tick (a strategy was just built)
@@ -340,16 +342,19 @@ class TeleopController:
             self.dq = np.zeros(self.kin.nv)
             self.joint_task.dq_prev = self.dq
             self.tick_us = (time.perf_counter() - t0) * 1e6
+            self.last_tick = self._tick_record(False)
             return own
         dq = np.zeros(self.kin.nv)
         self.com_residual = None
         solves = self.strategy.solves and not self._hold_tick
         self._hold_tick = False
+        failed = False
         if solves:
             ts = time.perf_counter()
             try:
                 dq = self.ik.solve()
             except InfeasibleQPError as exc:
+                failed = True
                 self.qp_failures += 1
                 self.last_error = str(exc)
                 dq = np.zeros(self.kin.nv)
@@ -374,7 +379,30 @@ class TeleopController:
             kd=self.frames.kd,
         )
         self.tick_us = (time.perf_counter() - t0) * 1e6
+        self.last_tick = self._tick_record(failed)
         return cmd
+
+    def _tick_record(self, qp_failed: bool) -> TeleopTick:
+        ee = self.targets.get("ee")
+        sel = self.selector
+        measured = self.measured_feet is not None
+        return TeleopTick(
+            t=self.t,
+            strategy=self.strategy.name,
+            phase=str(getattr(self.strategy, "phase", "")),
+            finishing=self.strategy.finishing,
+            left_code=getattr(sel, "left_code", None),
+            right_code=getattr(sel, "right_code", None),
+            ee_target=None if ee is None else ee[0],
+            ee_halted="halt:ee" in self.ik.constraints,
+            stance=self.stance,
+            ee_measured=self._meas_data.oMf[self.frames.ee].translation.copy() if measured else None,
+            com_measured=self.measured_com,
+            feet_measured=self.measured_feet,
+            qp_failed=qp_failed,
+            tick_us=self.tick_us,
+            qp_us=self.qp_solve_us,
+        )
 
     def _base_feedback(self, m: MeasuredState) -> None:
         """Pull the IK model's floating base toward the measured one (first-order, gain per tick).

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from lta_control.errors import LtaError
 
-class WbcError(Exception):
+
+class WbcError(LtaError):
     """Root of every whole-body-controller error."""
 
 

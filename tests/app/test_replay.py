@@ -16,7 +16,7 @@ import pytest
 
 from app.replay import ReplayConfig, run_replay
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 CLIP = REPO / "recordings" / "sample_all_strategies.bvh"
 MOCAP = REPO.parent / "shared" / "mocap"
 ORDER = ["TS1a", "TS1b", "TS1c", "TS2a", "TS2b", "TS3a", "TS3b", "TS3c", "TS3d", "TS4", "TS5"]

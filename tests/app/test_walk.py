@@ -194,7 +194,7 @@ def test_ts4_trots_after_the_right_hand_and_stops_on_four_feet():
 def test_shipped_sample_profile_walks_turns_and_changes_gait():
     from pathlib import Path
 
-    f = Path(__file__).resolve().parents[1] / "recordings" / "profiles" / "walk_turn_gaits.csv"
+    f = Path(__file__).resolve().parents[2] / "recordings" / "profiles" / "walk_turn_gaits.csv"
     r = run_walk(WalkConfig(gait="trot", duration_s=20.0, seed=9, method="arbitrary"), load_csv(f))
     assert not r["fell"], r
     pairs = [(t["from"], t["to"]) for t in r["transitions"]]

@@ -22,9 +22,9 @@ from mocap_adapters.bvh import load_bvh
 from mocap_adapters.bvh_source import BvhReplaySource
 from mocap_adapters.frame_converter import FrameConverter
 
-SHARED = Path(__file__).resolve().parents[2] / "shared" / "mocap"
+SHARED = Path(__file__).resolve().parents[3] / "shared" / "mocap"
 STREAMER = SHARED / "pn_axisneuron_fullbody_displacement_2frames_axis-streamer.bvh"
-SAMPLE = Path(__file__).resolve().parents[1] / "recordings" / "sample_all_strategies.bvh"
+SAMPLE = Path(__file__).resolve().parents[2] / "recordings" / "sample_all_strategies.bvh"
 
 
 def binary_record(values: np.ndarray, frame: int = 0, disp: bool = True, ref: bool = False) -> bytes:

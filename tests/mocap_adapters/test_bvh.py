@@ -19,7 +19,7 @@ from mocap_adapters.bvh_source import BvhReplaySource, rotation_angle
 from mocap_adapters.bvh_writer import PN_LEGACY_SKELETON, write_bvh
 from mocap_adapters.skeleton import check_drivable, map_skeleton
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 MOCAP = REPO.parent / "shared" / "mocap"
 PN_LEGACY = MOCAP / "pn_axisneuron_leftarm_fingers_part1_f0000-1099.bvh"
 PN_DISPLACEMENT = MOCAP / "pn_axisneuron_fullbody_displacement_2frames_axis-streamer.bvh"
