@@ -22,6 +22,7 @@ from app.metrics_worker import InlineMetrics, MetricsProcess, MetricsSetup
 from lta_control.errors import LtaError
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.controller import TeleopController
+from lta_control.teleop.direct_controller import DirectController
 from lta_control.teleop.tick_record import TeleopTick
 from lta_control.types import OperatorFrame
 from mocap_adapters.bvh import load_bvh
@@ -142,7 +143,7 @@ def run_replay(
         raise ReplayError(reason)
     clip_source = BvhReplaySource(clip, mirror=cfg.mirror)
     desc = registry.get(cfg.robot)
-    ctl = TeleopController(desc, cfg.teleop, wbc=(cfg.controller == "wbc"))
+    ctl = (TeleopController if cfg.controller == "wbc" else DirectController)(desc, cfg.teleop)
     q0 = ctl.frames.home_q()
     sim = MujocoSim(desc, np.concatenate([q0[:7], ctl.frames.joints_of(q0)]))
     dt = cfg.teleop.dt

@@ -14,31 +14,21 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from app.backends.mujoco_sim import MujocoSim
 from app.loop.clocks import PacedClock
 from app.loop.runner import ControlLoop, TickRecord
+from app.serve_input import InputError, ServeInput
 from app.snapshot import Snapshot
 from lta_control.errors import LtaError
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.controller import TeleopController
 from lta_control.types import JointCommand, MeasuredState, OperatorFrame
 from lta_control.wbc.constraints import signed_margin
-from mocap_adapters.axis_stream import AxisLiveSource, LiveStatus, restamp
-from mocap_adapters.bvh import BvhError, load_bvh
-from mocap_adapters.bvh_source import BvhReplaySource
-from mocap_adapters.frame_converter import FrameConverter
-from mocap_adapters.skeleton import check_drivable
-from mocap_adapters.virtual_hands import VirtualHands
 from robots import registry
 from robots.description import FOOT_ORDER
-
-#: Hierarchy of the live stream when none is given: the project's own PN-style 59-joint
-#: (Axis Neuron legacy) skeleton, as written by recordings/make_sample_clip.py.
-DEFAULT_LIVE_TEMPLATE = Path(__file__).resolve().parents[1] / "recordings" / "sample_all_strategies.bvh"
 
 #: TeleopConfig fields the console may change while running.
 TUNABLE = frozenset({"ee_gain", "base_gain", "w_ee", "w_base", "w_com", "w_joint"})
@@ -107,21 +97,10 @@ class ControlService:
             raise ServiceError(f"unknown robot {cfg.robot!r}; choose one of {registry.names()}")
         self.cfg = cfg
         self.desc = registry.get(cfg.robot)
-        self.hands = VirtualHands()
-        self.replay: BvhReplaySource | None = None
-        self.mirror = False
-        self._clip_path: Path | None = None
-        self.live: AxisLiveSource | None = None
-        self.loop_replay = True
-        if cfg.mocap.startswith("replay:"):
-            self._clip_path = Path(cfg.mocap[len("replay:") :])
-            self.replay = self._load_replay(self._clip_path)
-        elif cfg.mocap.startswith("axis:"):
-            self.live = self._open_live(cfg.mocap, cfg.mocap_template)
-        elif cfg.mocap != "virtual":
-            raise ServiceError(
-                f"--mocap must be 'virtual', 'replay:FILE' or 'axis:HOST:PORT', got {cfg.mocap!r}"
-            )
+        try:
+            self.input = ServeInput.open(cfg.mocap, cfg.mocap_template)
+        except InputError as exc:
+            raise ServiceError(str(exc)) from exc
         self.ctl = TeleopController(self.desc, cfg.teleop)
         q0 = self.ctl.frames.home_q()
         self.sim = MujocoSim(self.desc, np.concatenate([q0[:7], self.ctl.frames.joints_of(q0)]))
@@ -129,9 +108,6 @@ class ControlService:
         self._thread: threading.Thread | None = None
         self._snapshot: Snapshot | None = None
         self.estop = False
-        self.paused = False
-        self.replay_speed = 1.0
-        self._replay_t = 0.0
         self.clock = PacedClock(
             cfg.teleop.dt,
             cfg.rest_s,
@@ -196,36 +172,13 @@ class ControlService:
         self.clock.stop()
         if self._thread is not None:
             self._thread.join(timeout)
-        if self.live is not None:
-            self.live.stop(timeout=max(timeout, 0.5))
+        self.input.close(timeout=max(timeout, 0.5))
 
     @property
     def running(self) -> bool:
         return self._thread is not None and self._thread.is_alive()
 
     # -- the loop -----------------------------------------------------------------------
-    @staticmethod
-    def _open_live(spec: str, template: str | None) -> AxisLiveSource:
-        host, sep, port = spec[len("axis:") :].rpartition(":")
-        if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
-            raise ServiceError(f"--mocap axis:HOST:PORT: cannot read host and port from {spec!r}")
-        path = Path(template) if template else DEFAULT_LIVE_TEMPLATE
-        try:
-            clip = load_bvh(path)
-        except (BvhError, OSError, ValueError) as exc:
-            raise ServiceError(f"mocap template {path}: {exc}") from exc
-        reason = check_drivable(clip)
-        if reason is not None:
-            raise ServiceError(f"mocap template {path}: {reason}")
-        return AxisLiveSource(host, int(port), clip).start()
-
-    def _load_replay(self, path: Path) -> BvhReplaySource:
-        clip = load_bvh(path)
-        reason = check_drivable(clip)
-        if reason is not None:
-            raise ServiceError(f"{path}: {reason}")
-        return BvhReplaySource(clip)
-
     def _apply_commands(self) -> None:
         while True:
             try:
@@ -237,59 +190,14 @@ class ControlService:
                 if self.estop:
                     self.ctl.emergency_hold()
                     self._hold = None
-            elif kind == "codes":
-                left, right = value  # type: ignore[misc]
-                self.hands.set_codes(left, right)
-            elif kind == "hand":
-                p, R = value  # type: ignore[misc]
-                self.hands.set_right(p, R)
-            elif kind == "gripper":
-                # the Table 3.1 gesture: left thumb closed (10000) while the right holds a TS1 code
-                _, right = self.hands.codes
-                self.hands.set_codes("10000" if value else "00000", right)
-            elif kind == "mirror":
-                self.mirror = bool(value)
-                if self._clip_path is not None:
-                    self._load(self._clip_path)
-                if self.live is not None:
-                    self.live.converter = FrameConverter(self.live.template, mirror=self.mirror)
-            elif kind == "loop":
-                self.loop_replay = bool(value)
             elif kind == "tune":
                 name, v = value  # type: ignore[misc]
                 self._tune(str(name), float(v))
-            elif kind == "seek_by" and self.replay is not None:
-                self._replay_t = min(max(self._replay_t + float(value), 0.0), self.replay.duration)  # type: ignore[arg-type]
-            elif kind == "home":
-                self.hands.set_codes("11111", "11111")
-            elif kind == "pause":
-                self.paused = bool(value)
-            elif kind == "seek" and self.replay is not None:
-                self._replay_t = min(max(float(value), 0.0), self.replay.duration)  # type: ignore[arg-type]
-            elif kind == "speed":
-                self.replay_speed = max(0.05, float(value))  # type: ignore[arg-type]
             elif kind == "mu":
                 # Takes effect on the next strategy entry (eq 3.14 anchors with μ).
                 self.ctl.config.mu_position = float(value)  # type: ignore[arg-type]
-            elif kind == "load":
-                if value is None:
-                    self.replay, self._clip_path = None, None  # back to the virtual hands
-                else:
-                    self._load(Path(value))  # type: ignore[arg-type]
-
-    def _load(self, path: Path) -> None:
-        """Switch the input to a BVH clip; a bad file leaves the input as it was and
-        reports ``file:line: reason`` in :attr:`error` (shown by the console)."""
-        try:
-            clip = load_bvh(path)
-            reason = check_drivable(clip, mirror=self.mirror)
-            if reason is not None:
-                raise ServiceError(f"{path}: {reason}")
-            self.replay = BvhReplaySource(clip, mirror=self.mirror)
-        except Exception as exc:  # BvhError, ServiceError, OSError: keep running, tell the operator
-            self.error = str(exc)
-            return
-        self._clip_path, self._replay_t, self.error = path, 0.0, None
+            else:
+                self.input.command(kind, value)
 
     def _tune(self, name: str, value: float) -> None:
         """Set a TeleopConfig weight/gain; gains also retune the running task at once,
@@ -301,25 +209,6 @@ class ControlService:
         task = {"ee_gain": "ee", "base_gain": "base"}.get(name)
         if task is not None and task in self.ctl.ik.tasks:
             self.ctl.ik.tasks[task].gain = value
-
-    def _frame(self, t: float, dt: float) -> OperatorFrame | None:
-        if self.live is not None:
-            f = self.live.latest()  # None when stale: the controller holds the robot (TS0)
-            return None if f is None or self.paused else restamp(f, t)
-        if self.replay is None:
-            return self.hands.frame_at(t)
-        if self.paused:
-            return None  # no fresh frame: the controller goes to TS0 after its timeout
-        self._replay_t += dt * self.replay_speed
-        if self._replay_t > self.replay.duration:
-            if not self.loop_replay:
-                self._replay_t = self.replay.duration
-                return None  # the clip ended: no more frames, TS0 after the stream timeout
-            self._replay_t = 0.0  # loop
-        f = self.replay.frame_at(self._replay_t)
-        return OperatorFrame(
-            t, f.right_hand, f.left_hand, f.head_rotation, f.right_flexion, f.left_flexion, f.valid
-        )
 
     def _hold_command(self, state: MeasuredState) -> JointCommand:
         """E-stop: PD on the measured joints with zero velocity (damped hold)."""
@@ -340,7 +229,7 @@ class ControlService:
         """Drain the console's commands, then the operator frame for this tick (none while
         the e-stop holds: the replay clock stands still)."""
         self._apply_commands()
-        return None if self.estop else self._frame(t, self.clock.period_s)
+        return None if self.estop else self.input.frame(t, self.clock.period_s)
 
     def step(self, t: float, state: MeasuredState, frame: OperatorFrame | None) -> JointCommand:
         """The service's controller: the teleop controller, or the damped hold while the
@@ -373,14 +262,6 @@ class ControlService:
         loop.run()
         self._publish(self.sim.read())
 
-    def _mocap_source(self) -> str:
-        return "live" if self.live is not None else "replay" if self.replay is not None else "virtual"
-
-    def _mocap_age(self, live: LiveStatus | None) -> float:
-        if live is not None:
-            return float("inf") if live.age_s is None else live.age_s
-        return 0.0 if not self.paused else float("inf")
-
     def _publish(self, m_state: MeasuredState) -> None:
         """A snapshot of the controller and of the measured state ``m_state``."""
         ctl = self.ctl
@@ -411,7 +292,8 @@ class ControlService:
         sel = ctl.selector
         poses = self.sim.body_poses()
         bq = m_state.base_quat  # x y z w
-        live = self.live.status() if self.live is not None else None
+        inp = self.input
+        live = inp.live.status() if inp.live is not None else None
         self._snapshot = Snapshot(
             t=ctl.t,
             strategy=ctl.strategy_name,
@@ -419,7 +301,7 @@ class ControlService:
             left_code=getattr(sel, "left_code", None),
             right_code=getattr(sel, "right_code", None),
             estop=self.estop,
-            paused=self.paused,
+            paused=inp.paused,
             ee=ee,
             ee_target=None if target is None else np.array(target[0]),
             base_pos=m_state.base_pos.copy(),
@@ -438,20 +320,16 @@ class ControlService:
             ticks=self.ticks,
             deadline_misses=self.deadline_misses,
             qp_failures=ctl.qp_failures,
-            last_error=self.error or ctl.last_error,
-            mocap_age_s=self._mocap_age(live),
+            last_error=self.error or inp.error or ctl.last_error,
+            mocap_age_s=inp.age_s(live),
             ee_error_mm=ee_err,
-            replay_t=self._replay_t if self.replay is not None else None,
-            replay_name=self._clip_path.name if self._clip_path is not None else None,
-            hand=self.hands.right.position.copy() if self.replay is None and self.live is None else None,
+            replay_t=inp.replay_t if inp.replay is not None else None,
+            replay_name=inp.clip_path.name if inp.clip_path is not None else None,
+            hand=inp.hands.right.position.copy() if inp.source == "virtual" else None,
             timing=self._timing,
-            mocap_source="live"
-            if self.live is not None
-            else "replay"
-            if self.replay is not None
-            else "virtual",
+            mocap_source=inp.source,
             live=None if live is None else asdict(live),
-            loop_replay=self.loop_replay,
+            loop_replay=inp.loop_replay,
         )
         if self.on_publish is not None:
             self.on_publish(self._snapshot)

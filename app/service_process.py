@@ -97,7 +97,7 @@ def _serve(cfg: ServeConfig, commands: mp.Queue, snapshots, ready, split, filled
             "ready",
             SceneInfo(
                 svc.sim.scene(),
-                svc.replay is not None,
+                svc.input.replay is not None,
                 svc.ctl.config.mu_position,
                 svc.desc.name,
                 scheduling,

@@ -9,10 +9,9 @@ trajectories were replayed on a simulator): the measured robot only closes the
 loop through the joint PD. A failed QP holds the last safe command (zero joint
 velocity, the IK state unchanged) and is counted.
 
-``wbc=False`` gives the thesis' Fig. 3.5 baseline ("direct"): end-effector-only
-IK on the arm joints (base and legs frozen), the TS3 foot moved by its own leg
-with no CoM shift, no whole-body tasks or constraints; base strategies and the
-crawl are not possible without the WBC and hold. Joint limits stay enforced.
+The thesis' Fig. 3.5 baseline ("direct": EE-only IK, no whole-body tasks or
+constraints) is its own class, :class:`~lta_control.teleop.direct_controller.DirectController`,
+which overrides the hooks marked below.
 """
 
 from __future__ import annotations
@@ -31,6 +30,7 @@ from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.hand_code import Selection, StrategySelector
 from lta_control.teleop.mapping import yaw_rotation
 from lta_control.teleop.strategies import ALL, POS, Strategy, make_strategy
+from lta_control.teleop.strategy_id import StrategyId
 from lta_control.teleop.tick_record import TeleopTick
 from lta_control.types import HandPose, JointCommand, MeasuredState, OperatorFrame
 from lta_control.wbc.constraints import ComPolygonConstraint, HaltConstraint
@@ -46,10 +46,12 @@ from robots.description import FOOT_ORDER, RobotDescription
 class TeleopController:
     """Whole-body teleoperation of a legged manipulator (thesis Ch. 3)."""
 
-    def __init__(self, desc: RobotDescription, config: TeleopConfig | None = None, wbc: bool = True) -> None:
+    #: whole-body control (tasks, halts, CoM polygon); the direct baseline has none
+    wbc = True
+
+    def __init__(self, desc: RobotDescription, config: TeleopConfig | None = None) -> None:
         self.desc = desc
         self.config = config or TeleopConfig()
-        self.wbc = wbc
         self.kin = KinematicModel(desc.urdf_xml)
         self.frames = RobotFrames(desc, self.kin)
         f = self.frames
@@ -98,7 +100,7 @@ class TeleopController:
         self.stance: tuple[str, ...] = FOOT_ORDER
         self.gripper_closed = False
         self.gripper_q = self.desc.gripper_open
-        self.strategy: Strategy = make_strategy(self, "TS0")
+        self.strategy: Strategy = make_strategy(self, StrategyId.TS0)
         self.pending: Selection | None = None
         self.targets: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.com_residual: np.ndarray | None = None
@@ -106,7 +108,7 @@ class TeleopController:
         self.auto_steps = 0
         self.qp_failures = 0
         self.last_error: str | None = None
-        self.transitions: list[tuple[str, float]] = [("TS0", 0.0)]
+        self.transitions: list[tuple[str, float]] = [(StrategyId.TS0, 0.0)]
         self.qp_solve_us = 0.0  # task/constraint assembly + daqp, last tick
         self.kin_update_us = 0.0  # pinocchio kinematics + Jacobians, last tick
         self.tick_us = 0.0
@@ -132,36 +134,30 @@ class TeleopController:
         self.ik.clear()
         self.targets = {}
         self._foot_orientation = foot_orientation
-        if self.wbc:
-            self.ik.add_task(self.joint_task)
-            self.foot_orientation = FramesOrientationTask(
-                self.kin,
-                np.array([1.0, 1.0, 0.0]) * self.config.w_foot_orientation,
-                self.config.foot_gain,
-                name="feet_orientation",
-            )
-            if self.config.w_foot_orientation > 0.0 and foot_orientation:
-                self.ik.add_task(self.foot_orientation)
-            self.stance = ()
-            self.set_stance(stance)
-            if self.config.camera_task:
-                self.camera_task = self.ik.add_task(
-                    FrameTask(
-                        self.kin,
-                        self.desc.camera_frame,
-                        np.array([0, 0, 0] + [self.config.w_camera] * 3),
-                        self.config.base_gain,
-                        name="camera",
-                    )
+        self.ik.add_task(self.joint_task)
+        self.foot_orientation = FramesOrientationTask(
+            self.kin,
+            np.array([1.0, 1.0, 0.0]) * self.config.w_foot_orientation,
+            self.config.foot_gain,
+            name="feet_orientation",
+        )
+        if self.config.w_foot_orientation > 0.0 and foot_orientation:
+            self.ik.add_task(self.foot_orientation)
+        self.stance = ()
+        self.set_stance(stance)
+        if self.config.camera_task:
+            self.camera_task = self.ik.add_task(
+                FrameTask(
+                    self.kin,
+                    self.desc.camera_frame,
+                    np.array([0, 0, 0] + [self.config.w_camera] * 3),
+                    self.config.base_gain,
+                    name="camera",
                 )
-        else:
-            self.stance = stance
+            )
 
     def set_stance(self, stance: tuple[str, ...]) -> None:
         """Halt the stance feet in position (latched where they are now) and bound the CoM."""
-        if not self.wbc:
-            self.stance = stance
-            return
         for k in self.stance:
             if k not in stance:
                 self.ik.remove_constraint(f"halt:{k}")
@@ -296,10 +292,10 @@ class TeleopController:
         else:
             sel = self.selector.update(t, frame.left_flexion, frame.right_flexion, frame.valid)
             hand = frame.right_hand if frame.valid else None
-            if hand is None and sel.strategy != "TS0":
-                sel = Selection("TS0")
+            if hand is None and sel.strategy != StrategyId.TS0:
+                sel = Selection(StrategyId.TS0)
         self._switch(sel, hand)
-        if sel.gripper_closed is not None and self.strategy.name.startswith("TS1"):
+        if sel.gripper_closed is not None and self.strategy.name.family == "TS1":
             self.gripper_closed = sel.gripper_closed
         return self._solve_and_command(t0)
 
@@ -329,8 +325,8 @@ class TeleopController:
             )
             self.begin_crawl(crawl)
             # A label only (the crawl is driven here, not by a strategy's update).
-            self.strategy = Strategy(self, "TS4")
-            self.transitions.append(("TS4", t))
+            self.strategy = Strategy(self, StrategyId.TS4)
+            self.transitions.append((StrategyId.TS4, t))
         self.crawl_tick(crawl, np.asarray(v_body, dtype=float), float(yaw_rate))
         self.velocity_command = np.array([v_body[0], v_body[1], yaw_rate])
         return self._solve_and_command(t0)
@@ -486,9 +482,9 @@ class TeleopController:
     def emergency_hold(self) -> None:
         """Switch to TS0 at once, skipping any exit phase (e-stop). The IK state freezes
         where it is; the next posture re-anchors from there, so release never jumps."""
-        if self.strategy.name != "TS0" or self.strategy.finishing:
-            self.strategy = make_strategy(self, "TS0")
-            self.transitions.append(("TS0", self.t))
+        if self.strategy.name is not StrategyId.TS0 or self.strategy.finishing:
+            self.strategy = make_strategy(self, StrategyId.TS0)
+            self.transitions.append((StrategyId.TS0, self.t))
         self.dq = np.zeros(self.kin.nv)
         self.joint_task.dq_prev = self.dq
 
@@ -499,45 +495,27 @@ class TeleopController:
         if self.strategy.busy:
             self.strategy.finish()
             return
-        new = make_strategy(self, sel.strategy)
-        if not self.wbc and sel.strategy[:3] in ("TS2", "TS4"):
-            new = make_strategy(self, "TS0")  # impossible without whole-body control
-            new.name = sel.strategy
+        new = self._make(sel.strategy)
         self.strategy = new
         self.transitions.append((sel.strategy, self.t))
-        if not self.wbc:
-            self._direct_setup(new)
+        self._before_enter(new)
         new.enter(hand)
-        if not self.wbc:
-            self._direct_lock(new)
+        self._after_enter(new)
         new.update(hand)
         # Building a strategy's problem costs ~0.5-1 ms; that tick holds (dq = 0, as TS0
         # does) and the first solve runs on the next one, so the switch tick stays inside
         # the 2 ms deadline. A 2 ms pause at a switch that the 0.25 s debounce precedes.
         self._hold_tick = True
 
-    def _direct_setup(self, s: Strategy) -> None:
-        self.ik.clear()
+    # -- hooks (the direct baseline overrides them) ----------------------------------------
+    def _make(self, name: StrategyId | str) -> Strategy:
+        return make_strategy(self, name)
 
-    def _direct_lock(self, s: Strategy) -> None:
-        """Baseline: only the joints of the commanded limb may move."""
-        f = self.frames
-        free: list[int] = []
-        if s.name.startswith("TS1"):
-            free = list(f.arm_iv)
-        elif s.name.startswith("TS3"):
-            from lta_control.teleop.strategies import TS3_FOOT
+    def _before_enter(self, s: Strategy) -> None:
+        pass
 
-            free = list(f.leg_iv[TS3_FOOT[s.name]])
-        elif s.name == "TS5":
-            free = list(range(6, self.kin.nv))
-        locked = [i for i in range(self.kin.nv) if i not in free]
-        self.ik.lock(locked)
-        for name in list(self.ik.tasks):
-            if name not in ("ee", "foot", "posture"):
-                self.ik.remove_task(name)
-        for name in list(self.ik.constraints):
-            self.ik.remove_constraint(name)
+    def _after_enter(self, s: Strategy) -> None:
+        pass
 
     def _move_gripper(self) -> None:
         if self.frames.gripper_iq is None:

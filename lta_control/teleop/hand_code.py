@@ -25,35 +25,37 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lta_control.teleop.strategy_id import StrategyId
 from lta_control.types import Code, code
 
 #: (left, right) -> strategy name. Thesis Table 3.1 (+ TS3b filled, see module docstring).
-STRATEGY_CODES: dict[tuple[Code, Code], str] = {
-    (code("00000"), code("00000")): "TS0",
-    (code("00000"), code("11111")): "TS1a",
-    (code("00000"), code("00111")): "TS1b",
-    (code("00000"), code("01111")): "TS1c",
-    (code("11111"), code("01111")): "TS2a",
-    (code("11111"), code("00111")): "TS2b",
-    (code("01111"), code("00111")): "TS3a",
-    (code("00001"), code("00111")): "TS3b",
-    (code("00111"), code("00111")): "TS3c",
-    (code("00011"), code("00111")): "TS3d",
-    (code("11111"), code("10110")): "TS4",
-    (code("11111"), code("11111")): "TS5",
+S = StrategyId
+STRATEGY_CODES: dict[tuple[Code, Code], StrategyId] = {
+    (code("00000"), code("00000")): S.TS0,
+    (code("00000"), code("11111")): S.TS1A,
+    (code("00000"), code("00111")): S.TS1B,
+    (code("00000"), code("01111")): S.TS1C,
+    (code("11111"), code("01111")): S.TS2A,
+    (code("11111"), code("00111")): S.TS2B,
+    (code("01111"), code("00111")): S.TS3A,
+    (code("00001"), code("00111")): S.TS3B,
+    (code("00111"), code("00111")): S.TS3C,
+    (code("00011"), code("00111")): S.TS3D,
+    (code("11111"), code("10110")): S.TS4,
+    (code("11111"), code("11111")): S.TS5,
 }
 
 GRIPPER_CLOSED_LEFT: Code = code("10000")
 _TS1 = {right: name for (left, right), name in STRATEGY_CODES.items() if name.startswith("TS1")}
 
-STRATEGIES: tuple[str, ...] = tuple(dict.fromkeys(STRATEGY_CODES.values()))
+STRATEGIES: tuple[StrategyId, ...] = tuple(dict.fromkeys(STRATEGY_CODES.values()))
 
 
 @dataclass(frozen=True)
 class Selection:
     """Decoded posture: strategy name and the gripper command it carries (None = unchanged)."""
 
-    strategy: str
+    strategy: StrategyId | str
     gripper_closed: bool | None = None
 
 

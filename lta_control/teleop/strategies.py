@@ -13,67 +13,19 @@ import math
 
 import numpy as np
 
+from lta_control.errors import LtaError
 from lta_control.gait.gait_table import Gait
 from lta_control.gait.scheduler import VelocityCommand
 from lta_control.gait.static_crawl import StaticCrawl
 from lta_control.policies.kinematic_walker import KinematicWalker, WalkerConfig, WalkerState
 from lta_control.teleop.mapping import RelativePoseMap, yaw_rotation
+from lta_control.teleop.single_foot import Foot
+from lta_control.teleop.strategy_base import ALL, LOCKS, ORI, POS, TS3_FOOT, Strategy
 from lta_control.teleop.strategy_context import StrategyContext
+from lta_control.teleop.strategy_id import StrategyId
 from lta_control.types import HandPose, JointCommand
-from lta_control.wbc.constraints import HaltConstraint, shift_target, signed_margin
+from lta_control.wbc.constraints import HaltConstraint
 from lta_control.wbc.tasks import ComTask, FrameTask, PostureTask
-
-POS = np.array([1, 1, 1, 0, 0, 0], dtype=bool)
-ORI = np.array([0, 0, 0, 1, 1, 1], dtype=bool)
-ALL = np.ones(6, dtype=bool)
-
-#: What each strategy locks, for UIs and reports.
-LOCKS: dict[str, str] = {
-    "TS0": "nothing sent: robot holds its last command",
-    "TS1a": "feet (position); EE follows hand pose",
-    "TS1b": "feet; EE position held, orientation follows hand",
-    "TS1c": "feet; EE orientation held, position follows hand",
-    "TS2a": "feet, EE position (world); base follows hand",
-    "TS2b": "feet, EE pose (world); base follows hand; automatic stepping",
-    "TS3a": "other feet, EE pose (world); FR foot follows hand",
-    "TS3b": "other feet, EE pose (world); FL foot follows hand",
-    "TS3c": "other feet, EE pose (world); RR foot follows hand",
-    "TS3d": "other feet, EE pose (world); RL foot follows hand",
-    "TS4": "EE position locally to base; static crawl from hand offset",
-    "TS5": "feet; all joints return home",
-}
-
-TS3_FOOT = {"TS3a": "FR", "TS3b": "FL", "TS3c": "RR", "TS3d": "RL"}
-
-
-class Strategy:
-    name = "TS0"
-    #: solve the QP this tick? TS0 sends no reference: the IK state is frozen.
-    solves = True
-
-    def __init__(self, ctl: StrategyContext, name: str) -> None:
-        self.ctl = ctl
-        self.name = name
-        self.finishing = False
-
-    def enter(self, hand: HandPose | None) -> None:
-        pass
-
-    def update(self, hand: HandPose | None) -> None:
-        pass
-
-    @property
-    def busy(self) -> bool:
-        return False
-
-    def finish(self) -> None:
-        """Called instead of update() once a switch is requested, until busy is False."""
-        self.finishing = True
-        self.update(None)
-
-    def joint_command(self) -> JointCommand | None:
-        """A command computed by the strategy itself (None: the controller's QP solve)."""
-        return None
 
 
 class Hold(Strategy):
@@ -110,9 +62,9 @@ class EndEffector(Strategy):
         if hand is None:
             return
         p, R = self.map.target(hand)
-        if self.name == "TS1b":
+        if self.name is StrategyId.TS1B:
             p = self.p0
-        elif self.name == "TS1c":
+        elif self.name is StrategyId.TS1C:
             R = self.R0
         self.task.set_target(p, R)
         self.ctl.targets["ee"] = (p, R)
@@ -142,7 +94,7 @@ class Base(Strategy):
         self.base_task = c.ik.add_task(
             FrameTask(c.kin, c.desc.base_frame, np.full(6, cfg.w_base), cfg.base_gain, name="base")
         )
-        if self.name == "TS2a":
+        if self.name is StrategyId.TS2A:
             c.ik.add_constraint(HaltConstraint(c.kin, c.desc.ee_frame, POS, name="halt:ee"))
             c.hold_ee(cfg.w_ee_hold, ORI)
             self.com_task = None
@@ -221,137 +173,6 @@ class Base(Strategy):
                     0.0,
                 ]
             )
-
-
-class Foot(Strategy):
-    """TS3a-d: one foot follows the hand; CoM shifted into the new support triangle first.
-
-    Phases: shift (CoM task to the triangle centroid, 4 feet down) -> lift (foot up by
-    ``foot_clearance``) -> teleop (foot = lifted anchor + μ Δhand) -> on exit: lower
-    (foot straight down to the ground height it left) -> recenter (CoM back to the
-    4-foot centroid).
-    """
-
-    def enter(self, hand: HandPose | None) -> None:
-        c = self.ctl
-        cfg = c.config
-        self.foot = TS3_FOOT[self.name]
-        self.others = tuple(k for k in c.all_feet if k != self.foot)
-        self.phase = "shift"
-        self.t_phase = 0.0
-        self.ground_z = c.kin.placement(c.frames.feet[self.foot]).translation[2]
-        c.reset_problem(stance=c.all_feet)
-        c.ik.add_constraint(HaltConstraint(c.kin, c.desc.ee_frame, ALL, name="halt:ee"))
-        c.hold_base(cfg.w_base_hold, np.array([0, 0, 1, 1, 1, 1], dtype=bool))
-        self.com_task = c.ik.add_task(ComTask(c.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), cfg.com_gain))
-        self.com_from = c.kin.com[:2].copy()
-        self.tri = c.support_points(self.others)
-        # Goal in the IK CoM's terms, depth measured on the real support triangle.
-        offset = c.kin.com[:2] - c.com_xy()
-        self.com_goal = shift_target(c.com_xy(), self.tri, cfg.ts3_triangle_margin) + offset
-        self.hand0 = hand
-        self.map = RelativePoseMap(cfg.mu_position, cfg.mu_rotation)
-
-    @property
-    def busy(self) -> bool:
-        return self.phase not in ("shift", "done")
-
-    def _smooth(self, duration: float) -> float:
-        s = min(self.t_phase / duration, 1.0)
-        return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))  # minimum jerk
-
-    def update(self, hand: HandPose | None) -> None:
-        c = self.ctl
-        cfg = c.config
-        self.t_phase += cfg.dt
-        if self.phase == "shift":
-            s = self._smooth(cfg.ts3_shift_s)
-            self.com_task.target[:2] = (1 - s) * self.com_from + s * self.com_goal
-            self.tri = c.support_points(self.others)
-            inside = signed_margin(c.com_xy(), self.tri) > cfg.ts3_triangle_margin - 0.01
-            if self.finishing:
-                self.phase = "done"
-            elif not c.wbc or (
-                s >= 1.0 and inside and c.body_settled()
-            ):  # the baseline has no CoM shift: the foot lifts at once (Fig. 3.5)
-                self._lift(hand)
-        elif self.phase == "lift":
-            s = self._smooth(cfg.ts3_lift_s)
-            p = self.p_ground + np.array([0.0, 0.0, cfg.foot_clearance * s])
-            self.foot_task.set_target(p, np.eye(3))
-            if s >= 1.0:
-                self.phase, self.t_phase = "teleop", 0.0
-                if hand is not None:
-                    self.map.anchor(hand, p, np.eye(3), c.kin.placement(c.frames.base).rotation)
-                self.p_lifted = p
-        elif self.phase == "teleop":
-            if self.finishing:
-                self._lower()
-            elif hand is not None:
-                if not self.map.anchored:
-                    self.map.anchor(hand, self.p_lifted, np.eye(3), c.kin.placement(c.frames.base).rotation)
-                p, _ = self.map.target(hand)
-                d = p - self.p_lifted
-                n = float(np.linalg.norm(d))
-                if n > cfg.ts3_max_offset:
-                    p = self.p_lifted + d * (cfg.ts3_max_offset / n)
-                p[2] = max(p[2], self.ground_z + 0.01)
-                self.foot_task.set_target(p, np.eye(3))
-                c.targets["foot"] = (p, np.eye(3))
-        elif self.phase == "lower":
-            s = self._smooth(cfg.ts3_lower_s)
-            p = self.p_from.copy()
-            p[2] = (1 - s) * self.p_from[2] + s * self.ground_z
-            if s >= 1.0 and not c.foot_in_contact(self.foot) and self.probe < cfg.crawl.probe_depth:
-                self.probe += cfg.crawl.probe_speed * cfg.dt  # not down yet: keep searching for the ground
-                p[2] -= self.probe
-            elif s >= 1.0:
-                self._recenter()
-            self.foot_task.set_target(p, np.eye(3))
-        elif self.phase == "recenter":
-            s = self._smooth(cfg.ts3_recenter_s)
-            self.com_task.target[:2] = (1 - s) * self.com_from + s * self.com_goal
-            if s >= 1.0:
-                self.phase = "done"
-
-    def finish(self) -> None:
-        self.finishing = True
-        if self.phase == "lift":  # let the lift complete its profile, then lower
-            self.update(None)
-            if self.phase == "teleop":
-                self._lower()
-            return
-        self.update(None)
-
-    def _lift(self, hand: HandPose | None) -> None:
-        c = self.ctl
-        cfg = c.config
-        self.phase, self.t_phase = "lift", 0.0
-        c.set_stance(self.others)
-        self.p_ground = c.kin.placement(c.frames.feet[self.foot]).translation.copy()
-        self.foot_task = c.ik.add_task(
-            FrameTask(
-                c.kin,
-                c.desc.foot_frames[self.foot],
-                np.array([cfg.w_foot] * 3 + [0.0] * 3),
-                cfg.foot_gain,
-                name="foot",
-            )
-        )
-
-    def _lower(self) -> None:
-        self.phase, self.t_phase = "lower", 0.0
-        self.probe = 0.0
-        self.p_from = self.ctl.kin.placement(self.ctl.frames.feet[self.foot]).translation.copy()
-
-    def _recenter(self) -> None:
-        c = self.ctl
-        c.ik.remove_task("foot")
-        c.set_stance(c.all_feet)
-        self.phase, self.t_phase = "recenter", 0.0
-        self.com_from = c.kin.com[:2].copy()
-        feet = c.foot_positions()
-        self.com_goal = np.array([feet[k][:2] for k in c.all_feet]).mean(axis=0)
 
 
 def _hand_velocity(c: StrategyContext, hand_map: RelativePoseMap, hand: HandPose) -> tuple[np.ndarray, float]:
@@ -489,26 +310,34 @@ class Home(Strategy):
         c.ik.add_task(PostureTask(c.kin, c.frames.home_q(), cfg.w_home, cfg.home_gain))
 
 
-STRATEGY_CLASSES: dict[str, type[Strategy]] = {
-    "TS0": Hold,
-    "TS1a": EndEffector,
-    "TS1b": EndEffector,
-    "TS1c": EndEffector,
-    "TS2a": Base,
-    "TS2b": Base,
-    "TS3a": Foot,
-    "TS3b": Foot,
-    "TS3c": Foot,
-    "TS3d": Foot,
-    "TS4": Crawl,
-    "TS5": Home,
+S = StrategyId
+STRATEGY_CLASSES: dict[StrategyId, type[Strategy]] = {
+    S.TS0: Hold,
+    S.TS1A: EndEffector,
+    S.TS1B: EndEffector,
+    S.TS1C: EndEffector,
+    S.TS2A: Base,
+    S.TS2B: Base,
+    S.TS3A: Foot,
+    S.TS3B: Foot,
+    S.TS3C: Foot,
+    S.TS3D: Foot,
+    S.TS4: Crawl,
+    S.TS5: Home,
 }
 
 
-def make_strategy(ctl: StrategyContext, name: str) -> Strategy:
-    cls = STRATEGY_CLASSES.get(name)
-    if name == "TS4" and ctl.config.ts4_gait != "crawl":
+def make_strategy(ctl: StrategyContext, name: StrategyId | str) -> Strategy:
+    """The strategy ``name`` for ``ctl`` (TS4: the crawl, or a periodic gait per
+    ``TeleopConfig.ts4_gait``)."""
+    try:
+        sid = StrategyId(name)
+    except ValueError:
+        raise LtaError(f"unknown strategy {name!r}; known: {[str(k) for k in STRATEGY_CLASSES]}") from None
+    cls = STRATEGY_CLASSES[sid]
+    if sid is StrategyId.TS4 and ctl.config.ts4_gait != "crawl":
         cls = GaitWalk
-    if cls is None:
-        raise ValueError(f"unknown strategy {name!r}; known: {sorted(STRATEGY_CLASSES)}")
-    return cls(ctl, name)
+    return cls(ctl, sid)
+
+
+__all__ = ["ALL", "LOCKS", "ORI", "POS", "STRATEGY_CLASSES", "TS3_FOOT", "Strategy", "make_strategy"]

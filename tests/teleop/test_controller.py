@@ -14,6 +14,7 @@ import pytest
 
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.controller import TeleopController
+from lta_control.teleop.direct_controller import DirectController
 from lta_control.types import HandPose, JointCommand, OperatorFrame
 from lta_control.wbc.constraints import HaltConstraint
 from robots import registry
@@ -317,11 +318,11 @@ def test_failed_qp_holds_last_command(drv, desc):
     assert np.array_equal(cmd.q, q_before) and np.all(cmd.dq == 0.0)
 
 
-# -- wbc=False (thesis Fig. 3.5 baseline) ------------------------------------------------------
+# -- DirectController (thesis Fig. 3.5 baseline) ------------------------------------------------------
 
 
 def test_direct_ts1a_moves_only_arm_joints(desc, model):
-    drv = Driver(TeleopController(desc, wbc=False), model)
+    drv = Driver(DirectController(desc), model)
     enter(drv, "TS1a")
     q0, p0 = drv.ctl.q.copy(), drv.fk(desc.ee_frame).translation
     drv.run(0.6, "TS1a", hand=moved((0.05, 0.0, 0.03)))

@@ -7,7 +7,7 @@ import ast
 import inspect
 from pathlib import Path
 
-from lta_control.teleop import strategies
+from lta_control.teleop import single_foot, strategies, strategy_base
 from lta_control.teleop.controller import TeleopController
 from lta_control.teleop.strategy_context import StrategyContext
 from robots import registry
@@ -26,11 +26,15 @@ def test_the_teleop_controller_provides_every_member_of_the_context():
 
 
 def test_strategies_touch_the_controller_only_through_the_context():
-    """Every attribute read or written on a controller-typed name in strategies.py (``ctl``,
+    """Every attribute read or written on a controller-typed name in the strategy modules (``ctl``,
     ``c``, ``self.ctl``) is a member of StrategyContext."""
-    tree = ast.parse(Path(strategies.__file__).read_text())
     used: set[str] = set()
-    for node in ast.walk(tree):
+    nodes = [
+        n
+        for m in (strategies, single_foot, strategy_base)
+        for n in ast.walk(ast.parse(Path(m.__file__).read_text()))
+    ]
+    for node in nodes:
         if not isinstance(node, ast.Attribute):
             continue
         v = node.value

@@ -1,0 +1,163 @@
+"""The operator input of ``lta-console serve``: virtual hands, a replayed clip or a live suit.
+
+One :class:`ServeInput` owns the source and the console's commands that act on it (digit
+codes and hand pose for the virtual hands; load, seek, speed, pause, loop and mirror for a
+clip; mirror for the live stream) and yields the operator frame of each tick. It lives in
+the control loop's thread: commands reach it through the service's queue.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from lta_control.errors import LtaError
+from lta_control.types import OperatorFrame
+from mocap_adapters.axis_stream import AxisLiveSource, LiveStatus, restamp
+from mocap_adapters.bvh import BvhError, load_bvh
+from mocap_adapters.bvh_source import BvhReplaySource
+from mocap_adapters.frame_converter import FrameConverter
+from mocap_adapters.skeleton import check_drivable
+from mocap_adapters.virtual_hands import VirtualHands
+
+#: Hierarchy of the live stream when none is given: the project's own PN-style 59-joint
+#: (Axis Neuron legacy) skeleton, as written by recordings/make_sample_clip.py.
+DEFAULT_LIVE_TEMPLATE = Path(__file__).resolve().parents[1] / "recordings" / "sample_all_strategies.bvh"
+
+
+class InputError(LtaError):
+    """A mocap spec or file that cannot drive the robot (the message names it)."""
+
+
+class ServeInput:
+    """Virtual hands, or a BVH clip (looped by default), or a live Axis stream."""
+
+    def __init__(self, replay: BvhReplaySource | None = None, clip_path: Path | None = None,
+                 live: AxisLiveSource | None = None) -> None:  # fmt: skip
+        self.hands = VirtualHands()
+        self.replay, self.clip_path, self.live = replay, clip_path, live
+        self.mirror = False
+        self.loop_replay = True
+        self.paused = False
+        self.replay_speed = 1.0
+        self.replay_t = 0.0
+        self.error: str | None = None  # the last clip that failed to load (file:line: reason)
+
+    @classmethod
+    def open(cls, spec: str, template: str | None = None) -> ServeInput:
+        """``virtual``, ``replay:FILE`` or ``axis:HOST:PORT`` (``template``: the streamed
+        avatar's BVH hierarchy)."""
+        if spec == "virtual":
+            return cls()
+        if spec.startswith("replay:"):
+            path = Path(spec[len("replay:") :])
+            clip = load_bvh(path)
+            reason = check_drivable(clip)
+            if reason is not None:
+                raise InputError(f"{path}: {reason}")
+            return cls(replay=BvhReplaySource(clip), clip_path=path)
+        if spec.startswith("axis:"):
+            return cls(live=_open_live(spec, template))
+        raise InputError(f"--mocap must be 'virtual', 'replay:FILE' or 'axis:HOST:PORT', got {spec!r}")
+
+    @property
+    def source(self) -> str:
+        """ "live" | "replay" | "virtual"."""
+        return "live" if self.live is not None else "replay" if self.replay is not None else "virtual"
+
+    def close(self, timeout: float = 0.5) -> None:
+        if self.live is not None:
+            self.live.stop(timeout=timeout)
+
+    def command(self, kind: str, value: object) -> None:
+        """Apply a console command: ``codes`` ((left, right) strings), ``hand`` ((position (3,),
+        rotation (3, 3)) hip frame), ``gripper`` (bool), ``home``, ``mirror`` (bool), ``loop``
+        (bool), ``pause`` (bool), ``seek`` / ``seek_by`` (s), ``speed`` (x), ``load`` (path or
+        None: back to the virtual hands). Unknown kinds are ignored."""
+        if kind == "codes":
+            left, right = value  # type: ignore[misc]
+            self.hands.set_codes(left, right)
+        elif kind == "hand":
+            p, R = value  # type: ignore[misc]
+            self.hands.set_right(p, R)
+        elif kind == "gripper":
+            # the Table 3.1 gesture: left thumb closed (10000) while the right holds a TS1 code
+            _, right = self.hands.codes
+            self.hands.set_codes("10000" if value else "00000", right)
+        elif kind == "home":
+            self.hands.set_codes("11111", "11111")
+        elif kind == "mirror":
+            self.mirror = bool(value)
+            if self.clip_path is not None:
+                self.load(self.clip_path)
+            if self.live is not None:
+                self.live.converter = FrameConverter(self.live.template, mirror=self.mirror)
+        elif kind == "loop":
+            self.loop_replay = bool(value)
+        elif kind == "pause":
+            self.paused = bool(value)
+        elif kind == "speed":
+            self.replay_speed = max(0.05, float(value))  # type: ignore[arg-type]
+        elif kind in ("seek", "seek_by") and self.replay is not None:
+            t = float(value) + (self.replay_t if kind == "seek_by" else 0.0)  # type: ignore[arg-type]
+            self.replay_t = min(max(t, 0.0), self.replay.duration)
+        elif kind == "load":
+            if value is None:
+                self.replay, self.clip_path = None, None  # back to the virtual hands
+            else:
+                self.load(Path(value))  # type: ignore[arg-type]
+
+    def load(self, path: Path) -> None:
+        """Switch the input to a BVH clip; a bad file leaves the input as it was and
+        reports ``file:line: reason`` in :attr:`error` (shown by the console)."""
+        try:
+            clip = load_bvh(path)
+            reason = check_drivable(clip, mirror=self.mirror)
+            if reason is not None:
+                raise InputError(f"{path}: {reason}")
+            self.replay = BvhReplaySource(clip, mirror=self.mirror)
+        except Exception as exc:  # BvhError, InputError, OSError: keep running, tell the operator
+            self.error = str(exc)
+            return
+        self.clip_path, self.replay_t, self.error = path, 0.0, None
+
+    def frame(self, t: float, dt: float) -> OperatorFrame | None:
+        """The operator frame for the tick at ``t`` (s), ``dt`` after the last; None when
+        there is nothing fresh (stale stream, paused, clip ended): the controller holds."""
+        if self.live is not None:
+            f = self.live.latest()  # None when stale: the controller holds the robot (TS0)
+            return None if f is None or self.paused else restamp(f, t)
+        if self.replay is None:
+            return self.hands.frame_at(t)
+        if self.paused:
+            return None  # no fresh frame: the controller goes to TS0 after its timeout
+        self.replay_t += dt * self.replay_speed
+        if self.replay_t > self.replay.duration:
+            if not self.loop_replay:
+                self.replay_t = self.replay.duration
+                return None  # the clip ended: no more frames, TS0 after the stream timeout
+            self.replay_t = 0.0  # loop
+        f = self.replay.frame_at(self.replay_t)
+        return OperatorFrame(
+            t, f.right_hand, f.left_hand, f.head_rotation, f.right_flexion, f.left_flexion, f.valid
+        )
+
+    def age_s(self, live: LiveStatus | None) -> float:
+        """Seconds since the last fresh frame (inf: none, or paused)."""
+        if live is not None:
+            return float("inf") if live.age_s is None else live.age_s
+        return 0.0 if not self.paused else float("inf")
+
+
+def _open_live(spec: str, template: str | None) -> AxisLiveSource:
+    host, sep, port = spec[len("axis:") :].rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise InputError(f"--mocap axis:HOST:PORT: cannot read host and port from {spec!r}")
+    path = Path(template) if template else DEFAULT_LIVE_TEMPLATE
+    try:
+        clip = load_bvh(path)
+    except (BvhError, OSError, ValueError) as exc:
+        raise InputError(f"mocap template {path}: {exc}") from exc
+    reason = check_drivable(clip)
+    if reason is not None:
+        raise InputError(f"mocap template {path}: {reason}")
+    return AxisLiveSource(host, int(port), clip).start()

@@ -1,0 +1,65 @@
+"""The strategy base class, the task masks and what each strategy locks (Table 3.1)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lta_control.teleop.strategy_context import StrategyContext
+from lta_control.teleop.strategy_id import StrategyId
+from lta_control.types import HandPose, JointCommand
+
+POS = np.array([1, 1, 1, 0, 0, 0], dtype=bool)
+ORI = np.array([0, 0, 0, 1, 1, 1], dtype=bool)
+ALL = np.ones(6, dtype=bool)
+
+#: What each strategy locks, for UIs and reports.
+LOCKS: dict[StrategyId, str] = {
+    StrategyId.TS0: "nothing sent: robot holds its last command",
+    StrategyId.TS1A: "feet (position); EE follows hand pose",
+    StrategyId.TS1B: "feet; EE position held, orientation follows hand",
+    StrategyId.TS1C: "feet; EE orientation held, position follows hand",
+    StrategyId.TS2A: "feet, EE position (world); base follows hand",
+    StrategyId.TS2B: "feet, EE pose (world); base follows hand; automatic stepping",
+    StrategyId.TS3A: "other feet, EE pose (world); FR foot follows hand",
+    StrategyId.TS3B: "other feet, EE pose (world); FL foot follows hand",
+    StrategyId.TS3C: "other feet, EE pose (world); RR foot follows hand",
+    StrategyId.TS3D: "other feet, EE pose (world); RL foot follows hand",
+    StrategyId.TS4: "EE position locally to base; static crawl from hand offset",
+    StrategyId.TS5: "feet; all joints return home",
+}
+
+#: The foot each single-foot strategy moves.
+TS3_FOOT = {StrategyId.TS3A: "FR", StrategyId.TS3B: "FL", StrategyId.TS3C: "RR", StrategyId.TS3D: "RL"}
+
+
+class Strategy:
+    """One Table 3.1 strategy: sets the WBC's tasks and constraints on entry (``enter``),
+    moves their targets each tick (``update``), and may need ticks to finish (``busy``)."""
+
+    name: StrategyId = StrategyId.TS0
+    #: solve the QP this tick? TS0 sends no reference: the IK state is frozen.
+    solves = True
+
+    def __init__(self, ctl: StrategyContext, name: StrategyId | str) -> None:
+        self.ctl = ctl
+        self.name = StrategyId(name)
+        self.finishing = False
+
+    def enter(self, hand: HandPose | None) -> None:
+        pass
+
+    def update(self, hand: HandPose | None) -> None:
+        pass
+
+    @property
+    def busy(self) -> bool:
+        return False
+
+    def finish(self) -> None:
+        """Called instead of update() once a switch is requested, until busy is False."""
+        self.finishing = True
+        self.update(None)
+
+    def joint_command(self) -> JointCommand | None:
+        """A command computed by the strategy itself (None: the controller's QP solve)."""
+        return None
