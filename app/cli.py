@@ -181,7 +181,7 @@ def _load_serve_config(args: argparse.Namespace):
             if k not in tknown:
                 raise ValueError(f"{args.config}: unknown key teleop.{k!r}")
         cfg = dataclasses.replace(cfg, **data, teleop=dataclasses.replace(TeleopConfig(), **teleop))
-    for name in ("robot", "mocap", "mocap_template", "host", "port", "status_port", "duration_s"):
+    for name in ("robot", "backend", "mocap", "mocap_template", "host", "port", "status_port", "duration_s"):
         v = getattr(args, name)
         if v is not None:
             setattr(cfg, name, v)
@@ -270,7 +270,7 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("robots", help="list the robots in the registry")
     s = sub.add_parser("serve", help="start the operator console (MuJoCo in real time + browser UI)")
     s.add_argument("--robot", default=None, help=f"one of {registry.names()} (default {registry.DEFAULT})")
-    s.add_argument("--backend", default="mujoco", choices=["mujoco"], help="simulation backend")
+    s.add_argument("--backend", default=None, help="robot backend: mujoco (default; in-process simulation)")
     s.add_argument(
         "--mocap",
         default=None,

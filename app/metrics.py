@@ -19,8 +19,8 @@ import pinocchio as pin
 
 from lta_control.model.robot_frames import RobotFrames
 from lta_control.teleop.tick_record import TeleopTick
-from lta_control.wbc.constraints import signed_margin
 from lta_control.wbc.kinematics import KinematicModel
+from lta_control.wbc.support_polygon import signed_margin
 from robots.description import FOOT_ORDER, RobotDescription
 
 TRACE_COLUMNS = (

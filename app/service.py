@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from app.backends.mujoco_sim import MujocoSim
+from app.backends.registry import UnknownBackendError, open_backend
 from app.loop.clocks import PacedClock
 from app.loop.runner import ControlLoop, TickRecord
 from app.serve_input import InputError, ServeInput
@@ -26,7 +26,7 @@ from lta_control.errors import LtaError
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.controller import TeleopController
 from lta_control.types import JointCommand, MeasuredState, OperatorFrame
-from lta_control.wbc.constraints import signed_margin
+from lta_control.wbc.support_polygon import signed_margin
 from robots import registry
 from robots.description import FOOT_ORDER
 
@@ -52,6 +52,7 @@ class ServeConfig:
     """
 
     robot: str = registry.DEFAULT
+    backend: str = "mujoco"  # app.backends.registry.BACKENDS
     mocap: str = "virtual"
     mocap_template: str | None = None
     host: str = "127.0.0.1"
@@ -103,7 +104,11 @@ class ControlService:
             raise ServiceError(str(exc)) from exc
         self.ctl = TeleopController(self.desc, cfg.teleop)
         q0 = self.ctl.frames.home_q()
-        self.sim = MujocoSim(self.desc, np.concatenate([q0[:7], self.ctl.frames.joints_of(q0)]))
+        q0_pin = np.concatenate([q0[:7], self.ctl.frames.joints_of(q0)])
+        try:
+            self.backend = open_backend(cfg.backend, self.desc, q0_pin)
+        except UnknownBackendError as exc:
+            raise ServiceError(str(exc)) from exc
         self._commands: queue.SimpleQueue = queue.SimpleQueue()
         self._thread: threading.Thread | None = None
         self._snapshot: Snapshot | None = None
@@ -125,7 +130,7 @@ class ControlService:
         self.error: str | None = None  # last loop exception (the loop holds the robot)
         self._timing: dict = {}
         self.on_publish: Callable[[Snapshot], None] | None = None  # called in the loop thread
-        self._publish(self.sim.read())
+        self._publish(self.backend.read())
 
     # -- commands (any thread) ----------------------------------------------------------
     def submit(self, kind: str, value: object = None) -> None:
@@ -258,9 +263,12 @@ class ControlService:
 
     def _run(self) -> None:
         self._published_tick = 0
-        loop = ControlLoop(self.sim, self, self._source, self.clock, (self,))
-        loop.run()
-        self._publish(self.sim.read())
+        loop = ControlLoop(self.backend, self, self._source, self.clock, (self,))
+        try:
+            loop.run()
+            self._publish(self.backend.read())
+        finally:
+            self.backend.close()
 
     def _publish(self, m_state: MeasuredState) -> None:
         """A snapshot of the controller and of the measured state ``m_state``."""
@@ -290,7 +298,7 @@ class ControlService:
         if feet and forces.sum() > 1.0:
             cop = sum(forces[i] * np.asarray(feet[k])[:2] for i, k in enumerate(FOOT_ORDER)) / forces.sum()
         sel = ctl.selector
-        poses = self.sim.body_poses()
+        poses = self.backend.body_poses()
         bq = m_state.base_quat  # x y z w
         inp = self.input
         live = inp.live.status() if inp.live is not None else None

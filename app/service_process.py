@@ -96,7 +96,7 @@ def _serve(cfg: ServeConfig, commands: mp.Queue, snapshots, ready, split, filled
         (
             "ready",
             SceneInfo(
-                svc.sim.scene(),
+                svc.backend.scene(),
                 svc.input.replay is not None,
                 svc.ctl.config.mu_position,
                 svc.desc.name,

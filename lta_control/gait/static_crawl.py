@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lta_control.wbc.constraints import shift_target
+from lta_control.wbc.support_polygon import shift_target
 
 #: Lateral-sequence crawl: each swing foot's diagonal partner never swings next.
 CRAWL_SEQUENCE: tuple[str, ...] = ("RL", "FL", "RR", "FR")

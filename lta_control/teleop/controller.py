@@ -20,13 +20,14 @@ import math
 import time
 
 import numpy as np
-import pinocchio as pin
 
 from lta_control.gait.gait_table import Gait
 from lta_control.gait.static_crawl import StaticCrawl
+from lta_control.model.measured_kinematics import MeasuredKinematics, pull_base_toward
 from lta_control.model.robot_frames import RobotFrames
 from lta_control.policies.kinematic_walker import KinematicWalker
 from lta_control.teleop.config import TeleopConfig
+from lta_control.teleop.crawl_problem import CrawlProblem
 from lta_control.teleop.hand_code import Selection, StrategySelector
 from lta_control.teleop.mapping import yaw_rotation
 from lta_control.teleop.strategies import ALL, POS, Strategy, make_strategy
@@ -73,6 +74,7 @@ class TeleopController:
         self.selector = StrategySelector(self.config.debounce_s, self.config.stream_timeout_s)
         self.all_feet: tuple[str, ...] = FOOT_ORDER
         self.walker: KinematicWalker | None = None  # TS4 with a periodic gait, built on first use
+        self.crawl_problem: CrawlProblem | None = None  # the last crawl's IK problem
         if self.config.ts4_gait not in ("crawl", "auto", *(g.value for g in Gait)):
             raise ValueError(
                 f"ts4_gait {self.config.ts4_gait!r}: choose crawl, auto or one of {[g.value for g in Gait]}"
@@ -120,8 +122,7 @@ class TeleopController:
         self._poly_tick = 0
         self.measured_feet: dict[str, np.ndarray] | None = None
         self.measured_com: np.ndarray | None = None
-        self._q_meas = pin.neutral(self.kin.model)
-        self._meas_data = self.kin.model.createData()
+        self.measured_kin = MeasuredKinematics(self.kin, self.frames)
         self.reset_problem(self.stance)
 
     # -- problem building blocks (used by strategies) ------------------------------
@@ -210,66 +211,13 @@ class TeleopController:
         return math.atan2(float(R[1, 0]), float(R[0, 0]))
 
     def begin_crawl(self, crawl: StaticCrawl) -> None:
-        """Problem for a static crawl: base height/attitude held, EE welded to the base, CoM task."""
-        cfg = self.config
-        self.reset_problem(stance=FOOT_ORDER, foot_orientation=False)
-        self.crawl_base = self.ik.add_task(
-            FrameTask(
-                self.kin,
-                self.desc.base_frame,
-                np.array([0, 0, 1, 1, 1, 1.0]) * cfg.w_base,
-                cfg.base_gain,
-                name="base",
-            )
-        )
-        self.ik.add_constraint(
-            HaltConstraint(
-                self.kin, self.desc.ee_frame, POS, relative_to=self.desc.base_frame, name="halt:ee@base"
-            )
-        )
-        self.hold_ee(cfg.w_ee_hold, np.array([0, 0, 0, 1, 1, 1.0]))
-        self.crawl_com = self.ik.add_task(
-            ComTask(self.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), cfg.com_gain)
-        )
-        # Targets start at the current base pose (attitude included): a level-base target
-        # here made the first crawl tick command joint rates of ~8 rad/s after a strategy
-        # that had left the base pitched.
-        self.crawl_z = self.kin.placement(self.frames.base).translation[2]
-        self.crawl_R0 = self.kin.placement(self.frames.base).rotation.copy()
-        self.crawl_yaw0 = crawl.base_yaw
+        """Problem for a static crawl (:class:`~lta_control.teleop.crawl_problem.CrawlProblem`)."""
+        self.crawl_problem = CrawlProblem(self, crawl)
 
     def crawl_tick(self, crawl: StaticCrawl, v_body: np.ndarray, yaw_rate: float) -> None:
-        contact = None
-        if self.measured is not None:
-            contact = bool(self.measured.foot_contact[FOOT_ORDER.index(crawl.swing_foot)])
-        ref = crawl.step(self.config.dt, v_body, yaw_rate, self.kin.com[:2], contact)
-        if ref.stance != self.stance:
-            self.set_stance(ref.stance)
-        if ref.swing_foot is not None and not ref.touchdown:
-            task = self.ik.tasks.get("foot")
-            if task is None:
-                task = self.ik.add_task(
-                    FrameTask(
-                        self.kin,
-                        self.desc.foot_frames[ref.swing_foot],
-                        np.array([self.config.w_foot] * 3 + [0.0] * 3),
-                        self.config.foot_gain,
-                        name="foot",
-                    )
-                )
-            assert isinstance(task, FrameTask) and ref.swing_target is not None
-            task.set_target(ref.swing_target, np.eye(3), np.concatenate([ref.swing_velocity, np.zeros(3)]))
-            self.targets["foot"] = (ref.swing_target, np.eye(3))
-        elif "foot" in self.ik.tasks:
-            self.ik.remove_task("foot")
-            self.set_stance(FOOT_ORDER)
-        self.crawl_com.target[:2] = ref.com_target_xy
-        dyaw = ref.base_yaw - self.crawl_yaw0
-        c, s = math.cos(dyaw), math.sin(dyaw)
-        Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        self.crawl_base.set_target(
-            np.array([ref.base_xy[0], ref.base_xy[1], self.crawl_z]), Rz @ self.crawl_R0
-        )
+        """Advance the crawl one tick at body velocity ``v_body`` (m/s) and ``yaw_rate`` (rad/s)."""
+        assert self.crawl_problem is not None, "crawl_tick before begin_crawl"
+        self.crawl_problem.tick(crawl, v_body, yaw_rate)
 
     # -- the tick ----------------------------------------------------------------------
     def step(self, t: float, measured: MeasuredState | None, frame: OperatorFrame | None) -> JointCommand:
@@ -278,14 +226,7 @@ class TeleopController:
         :class:`~lta_control.controller.Controller` seam, whose command is the frame.
         """
         t0 = time.perf_counter()
-        self.t = t
-        self.measured = measured
-        if measured is not None and self.config.base_feedback > 0.0:
-            self._base_feedback(measured)
-        tk = time.perf_counter()
-        self.kin.update(self.q)
-        self.kin_update_us = (time.perf_counter() - tk) * 1e6
-        self._measure(measured)
+        self._begin_tick(t, measured)
         hand: HandPose | None = None
         if frame is None:
             sel = self.selector.stale(t)
@@ -308,12 +249,7 @@ class TeleopController:
         base-yaw frame (m/s, rad/s; capped by ``CrawlConfig``) instead of the hand offset.
         """
         t0 = time.perf_counter()
-        self.t = t
-        self.measured = measured
-        if measured is not None and self.config.base_feedback > 0.0:
-            self._base_feedback(measured)
-        self.kin.update(self.q)
-        self._measure(measured)
+        self._begin_tick(t, measured)
         crawl = self.walk_crawl
         if crawl is None:
             crawl = self.walk_crawl = StaticCrawl(
@@ -392,7 +328,7 @@ class TeleopController:
             ee_target=None if ee is None else ee[0],
             ee_halted="halt:ee" in self.ik.constraints,
             stance=self.stance,
-            ee_measured=self._meas_data.oMf[self.frames.ee].translation.copy() if measured else None,
+            ee_measured=self.measured_kin.ee_position() if measured else None,
             com_measured=self.measured_com,
             feet_measured=self.measured_feet,
             qp_failed=qp_failed,
@@ -400,22 +336,22 @@ class TeleopController:
             qp_us=self.qp_solve_us,
         )
 
-    def _base_feedback(self, m: MeasuredState) -> None:
-        """Pull the IK model's floating base toward the measured one (first-order, gain per tick).
+    def _begin_tick(self, t: float, measured: MeasuredState | None) -> None:
+        """Time, measurement, base feedback, IK kinematics and measured kinematics.
 
-        Open loop, the IK never learns that the body sagged or crept on its PD
-        legs, and a heavy robot on three compliant legs does creep; with the
-        base fed back, the CoM polygon constraint and the CoM/base tasks act on
-        the real body, and the stance-foot halts re-solve the legs around it.
-        The joints stay the IK's own (smooth set-points).
+        Base feedback: open loop, the IK never learns that the body sagged or crept on its
+        PD legs; with the measured base pulled in (``base_feedback`` per tick), the CoM
+        polygon and the CoM/base tasks act on the real body and the stance-foot halts
+        re-solve the legs around it. The joints stay the IK's own (smooth set-points).
         """
-        a = self.config.base_feedback
-        if a >= 1.0:
-            self.q[:3], self.q[3:7] = m.base_pos, m.base_quat
-            return
-        M_ik = pin.XYZQUATToSE3(self.q[:7])
-        M_meas = pin.XYZQUATToSE3(np.concatenate([m.base_pos, m.base_quat]))
-        self.q[:7] = pin.SE3ToXYZQUAT(M_ik * pin.exp6(a * pin.log6(M_ik.inverse() * M_meas)))
+        self.t = t
+        self.measured = measured
+        if measured is not None and self.config.base_feedback > 0.0:
+            pull_base_toward(self.q, measured, self.config.base_feedback)
+        tk = time.perf_counter()
+        self.kin.update(self.q)
+        self.kin_update_us = (time.perf_counter() - tk) * 1e6
+        self._measure(measured)
 
     def _measure(self, m: MeasuredState | None) -> None:
         """Measured feet and CoM by forward kinematics of the measured configuration.
@@ -428,18 +364,7 @@ class TeleopController:
         if m is None:
             self.measured_feet, self.measured_com = None, None
             return
-        q = self._q_meas
-        q[:3], q[3:7] = m.base_pos, m.base_quat
-        q[self.frames.iq] = m.q
-        model, data = self.kin.model, self._meas_data
-        # centerOfMass runs the forward kinematics; then only the frames used are placed
-        # (feet here, the EE for UIs reading _meas_data): the model has ~80 frames.
-        self.measured_com = pin.centerOfMass(model, data, q, False).copy()
-        upd = pin.updateFramePlacement
-        self.measured_feet = {
-            k: upd(model, data, fid).translation.copy() for k, fid in self.frames.feet.items()
-        }
-        upd(model, data, self.frames.ee)
+        self.measured_com, self.measured_feet = self.measured_kin.update(m)
         if self.config.halt_feet_at_measured:
             # A halted foot is where the robot's foot really is: the lock follows the
             # measured foot (rolling of the sphere, PD lag), so the IK solves the legs

@@ -14,7 +14,8 @@ from lta_control.errors import LtaError
 from lta_control.teleop.mapping import RelativePoseMap
 from lta_control.teleop.strategy_base import ALL, TS3_FOOT, Strategy
 from lta_control.types import HandPose
-from lta_control.wbc.constraints import HaltConstraint, shift_target, signed_margin
+from lta_control.wbc.constraints import HaltConstraint
+from lta_control.wbc.support_polygon import shift_target, signed_margin
 from lta_control.wbc.tasks import ComTask, FrameTask
 
 

@@ -27,6 +27,19 @@ from lta_control.wbc.tasks import Task
 _INF = 1e30
 
 
+@dataclass(frozen=True)
+class QpProblem:
+    """``min ½ xᵀHx + fᵀx`` s.t. ``lower ≤ x ≤ upper`` on the first nv rows (bounds) and
+    ``lower ≤ C x ≤ upper`` on the rest; ``sense`` 5 marks an equality row (daqp's code)."""
+
+    H: np.ndarray
+    f: np.ndarray
+    C: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    sense: np.ndarray
+
+
 @dataclass
 class JointLimits:
     """Actuated-joint limits in q̇ order (length nv - 6).
@@ -119,12 +132,8 @@ class WholeBodyIK:
         np.minimum(hi, self._vmax, out=hi)
         np.maximum(hi, 0.0, out=hi)
 
-    def solve(self) -> np.ndarray:
-        """Solve at the configuration of the last ``kin.update``; returns q̇ (nv,).
-
-        Raises:
-            InfeasibleQPError: the problem has no solution or the result is not finite.
-        """
+    def build_qp(self) -> QpProblem:
+        """The QP at the configuration of the last ``kin.update`` (tasks, bounds, rows)."""
         kin = self.kin
         H = self._eps_I.copy()
         f = np.zeros(kin.nv)
@@ -172,10 +181,26 @@ class WholeBodyIK:
             C = np.zeros((0, kin.nv))
             bl, bu = self._lb, self._ub
             sense = np.zeros(kin.nv, dtype=np.int32)
-        x, _, exitflag, _ = daqp.solve(H, f, C, bu, bl, sense)
+        return QpProblem(H, f, C, bl, bu, sense)
+
+    def solve_qp(self, qp: QpProblem) -> np.ndarray:
+        """Solve ``qp`` with daqp; the constraints then advance with the solution.
+
+        Raises:
+            InfeasibleQPError: the problem has no solution or the result is not finite.
+        """
+        x, _, exitflag, _ = daqp.solve(qp.H, qp.f, qp.C, qp.upper, qp.lower, qp.sense)
         self.last_exitflag = int(exitflag)
         InfeasibleQPError.check(np.asarray(x), exitflag, list(self.constraints))
         self.last_dq = np.asarray(x)
         for c in self.constraints.values():
-            c.advance(kin, self.last_dq, self.dt)
+            c.advance(self.kin, self.last_dq, self.dt)
         return self.last_dq
+
+    def solve(self) -> np.ndarray:
+        """Build and solve the QP at the configuration of the last ``kin.update``; q̇ (nv,).
+
+        Raises:
+            InfeasibleQPError: the problem has no solution or the result is not finite.
+        """
+        return self.solve_qp(self.build_qp())

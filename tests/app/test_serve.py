@@ -55,6 +55,12 @@ def test_replay_mode_drives_the_robot_through_the_clip():
     assert st["replay_t"] > 1.0 and not st["estop"]
 
 
+def test_unknown_backend_is_refused_naming_the_choices():
+    p = run_cli("serve", "--no-realtime", "--backend", "nope", "--port", str(free_port()))
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert "--backend 'nope': choose one of ['mujoco']" in p.stderr and "Traceback" not in p.stderr
+
+
 def test_broken_replay_file_is_refused_with_file_and_line(tmp_path):
     bad = tmp_path / "broken.bvh"
     bad.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n")

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from lta_control.gait.static_crawl import CRAWL_SEQUENCE, CrawlConfig, CrawlReference, StaticCrawl
-from lta_control.wbc.constraints import signed_margin
+from lta_control.wbc.support_polygon import signed_margin
 from robots.description import FOOT_ORDER
 
 DT = 0.002

@@ -14,18 +14,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from lta_control.model.robot_frames import RobotFrames
-from lta_control.wbc.constraints import (
-    ComPolygonConstraint,
-    HaltConstraint,
-    convex_hull_xy,
-    shift_target,
-    signed_margin,
-    support_halfplanes,
-)
+from lta_control.wbc.constraints import ComPolygonConstraint, HaltConstraint
 from lta_control.wbc.errors import InfeasibleQPError, WbcError
 from lta_control.wbc.kinematics import KinematicModel
 from lta_control.wbc.manipulability import Limb, ManipulabilityGradient
 from lta_control.wbc.solver import JointLimits, WholeBodyIK
+from lta_control.wbc.support_polygon import convex_hull_xy, shift_target, signed_margin, support_halfplanes
 from lta_control.wbc.tasks import ComTask, FrameTask, JointTask, PostureTask
 from robots import registry
 from robots.description import FOOT_ORDER

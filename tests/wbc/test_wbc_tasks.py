@@ -13,10 +13,11 @@ import pinocchio as pin
 import pytest
 
 from lta_control.model.robot_frames import RobotFrames
-from lta_control.wbc.constraints import ComPolygonConstraint, HaltConstraint, support_halfplanes
+from lta_control.wbc.constraints import ComPolygonConstraint, HaltConstraint
 from lta_control.wbc.kinematics import KinematicModel
 from lta_control.wbc.manipulability import Limb, ManipulabilityGradient, limb_manipulability
 from lta_control.wbc.solver import JointLimits, WholeBodyIK
+from lta_control.wbc.support_polygon import support_halfplanes
 from lta_control.wbc.tasks import ComTask, FrameTask, JointTask, PostureTask
 from robots import registry
 from robots.description import FOOT_ORDER
