@@ -24,8 +24,8 @@ from lta_control.estimation.state_estimator import EstimatorConfig, StateEstimat
 from lta_control.gait.gait_table import Gait
 from lta_control.gait.scheduler import VelocityCommand
 from lta_control.metrics.locomotion_metrics import LocomotionMetrics, LocomotionMetricsConfig
-from lta_control.policies.kinematic_walker import KinematicWalker, WalkerConfig, WalkerState
-from lta_control.types import JointCommand, MeasuredState
+from lta_control.policies.kinematic_walker import KinematicWalker, WalkerConfig
+from lta_control.types import BaseState, JointCommand, MeasuredState
 from robots import registry
 
 __all__ = ["GAIT_CHOICES", "WalkConfig", "WalkError", "check", "run_walk"]
@@ -105,7 +105,7 @@ class EstimatedWalker:
     ) -> None:
         self.walker, self.est, self.noise = walker, est, noise
         self.use_estimate, self.fixed = use_estimate, fixed
-        self.ws = WalkerState(np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(3))
+        self.ws = BaseState(np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(3))
         self.estimate = None
 
     def step(self, t: float, m: MeasuredState, s: ProfileSample) -> JointCommand:

@@ -28,9 +28,10 @@ from app.backends.mujoco_sim import MujocoSim
 from lta_control.estimation.base_kalman import BaseKalmanFilter
 from lta_control.estimation.state_estimator import StateEstimator
 from lta_control.gait.gait_table import Gait
-from lta_control.gait.scheduler import BaseState, GaitScheduler, VelocityCommand
+from lta_control.gait.scheduler import GaitScheduler, PlanarBaseState, VelocityCommand
 from lta_control.metrics.locomotion_metrics import LocomotionMetrics, LocomotionMetricsConfig
-from lta_control.policies.kinematic_walker import KinematicWalker, WalkerState
+from lta_control.policies.kinematic_walker import KinematicWalker
+from lta_control.types import BaseState
 from robots import registry
 
 DT = 0.002
@@ -47,7 +48,7 @@ def record(seconds: float) -> dict:
     rec: dict[str, list] = {
         k: [] for k in ("cmd", "base", "imu", "q", "dq", "contact", "tau", "cref", "wtick")
     }
-    ws = WalkerState(np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(3))
+    ws = BaseState(np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(3))
     for i in range(round(seconds / DT)):
         t = i * DT
         m = sim.read()
@@ -65,7 +66,9 @@ def record(seconds: float) -> dict:
         sim.advance(DT)
         R = pin.Quaternion(e.base_quat[3], *e.base_quat[:3]).toRotationMatrix()
         rec["cmd"].append(cmd)
-        rec["base"].append(BaseState(e.base_pos, float(np.arctan2(R[1, 0], R[0, 0])), e.base_lin_vel, 0.0))
+        rec["base"].append(
+            PlanarBaseState(e.base_pos, float(np.arctan2(R[1, 0], R[0, 0])), e.base_lin_vel, 0.0)
+        )
         rec["imu"].append(imu)
         rec["q"].append(m.q)
         rec["dq"].append(m.dq)

@@ -29,6 +29,19 @@ class JointCommand:
 
 
 @dataclass
+class BaseState:
+    """The floating base's state, world frame: position (3,) m, orientation x-y-z-w (4,),
+    linear velocity (3,) m/s and angular velocity (3,) rad/s, world axes. What a walker or
+    policy acts on, from the estimator or the simulator; ``MeasuredState.base()`` and
+    ``EstimatedState.base()`` give theirs (views, no copies)."""
+
+    position: np.ndarray
+    quat_xyzw: np.ndarray
+    lin_vel: np.ndarray
+    ang_vel: np.ndarray
+
+
+@dataclass
 class MeasuredState:
     """Robot state as a backend reports it (world frame, m, rad).
 
@@ -49,6 +62,10 @@ class MeasuredState:
     tau: np.ndarray | None = None
     imu: ImuSample | None = None
     foot_force: np.ndarray | None = None
+
+    def base(self) -> BaseState:
+        """The base part of this measurement (the same arrays)."""
+        return BaseState(self.base_pos, self.base_quat, self.base_lin_vel, self.base_ang_vel)
 
     def configuration(self) -> np.ndarray:
         """pinocchio configuration [base xyz, quat xyzw, joints] of the measured robot."""

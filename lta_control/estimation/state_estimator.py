@@ -57,7 +57,7 @@ from lta_control.errors import LtaError
 from lta_control.estimation.base_kalman import BaseKalmanFilter, KalmanConfig
 from lta_control.estimation.leg_odometry import LegOdometry
 from lta_control.estimation.orientation_filter import OrientationFilter, OrientationFilterConfig
-from lta_control.types import ImuSample
+from lta_control.types import BaseState, ImuSample
 from robots.description import RobotDescription
 
 _BOOL = np.dtype(bool)
@@ -129,6 +129,10 @@ class EstimatedState:
     feet: np.ndarray
     contact: np.ndarray
     valid: bool = True
+
+    def base(self) -> BaseState:
+        """The estimated base (the same arrays)."""
+        return BaseState(self.base_pos, self.base_quat, self.base_lin_vel, self.base_ang_vel)
 
 
 class StateEstimator:

@@ -3,7 +3,7 @@ references and gait transitions, one :meth:`GaitScheduler.update` per control ti
 
 Pure planning: no I/O, no solver. Every tick the scheduler takes the command
 ``U_cmd = [v_x, v_y, ω_z, Γ]`` (:class:`VelocityCommand`) and the estimated base
-state (:class:`BaseState`) and overwrites one preallocated :class:`GaitReference`
+state (:class:`PlanarBaseState`) and overwrites one preallocated :class:`GaitReference`
 in place. Frames: world (z up) unless a name says base-yaw frame (the world frame
 rotated by the base heading ψ about z). Units: m, s, rad. Leg order is
 ``robots.description.FOOT_ORDER`` = (FL, FR, RL, RR).
@@ -186,8 +186,9 @@ class VelocityCommand:
 
 
 @dataclass(frozen=True)
-class BaseState:
-    """Estimated base state (from the state estimator).
+class PlanarBaseState:
+    """The base as the gait scheduler sees it: on the ground plane, with its heading
+    (the planar part of a :class:`~lta_control.types.BaseState`).
 
     position_world: (3,) base position, world, m. yaw: heading ψ, rad.
     velocity_world: (3,) base linear velocity, world, m/s. yaw_rate: rad/s (carried for
@@ -444,7 +445,7 @@ class GaitScheduler:
         return (j > i, lb, ub, nlb, nub)
 
     # ------------------------------------------------------------------- tick
-    def update(self, cmd: VelocityCommand, state: BaseState) -> GaitReference:
+    def update(self, cmd: VelocityCommand, state: PlanarBaseState) -> GaitReference:
         """Advance one tick (dt) and return the (shared, overwritten) :class:`GaitReference`."""
         cfg = self.config
         dt = self._dt

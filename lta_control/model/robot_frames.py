@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lta_control.wbc.kinematics import KinematicModel
+from lta_control.wbc.manipulability import Limb
 from robots.description import FOOT_ORDER, RobotDescription
 
 
@@ -52,6 +53,23 @@ class RobotFrames:
             k: np.array([kin.joints[n].iv for n in desc.leg_joints[3 * i : 3 * i + 3]])
             for i, k in enumerate(FOOT_ORDER)
         }
+
+    def limbs(self) -> list[Limb]:
+        """The manipulability limbs: each leg (to its foot) and the arm (to the EE), with
+        their q̇ and q indices."""
+        desc = self.desc
+        limbs = [
+            Limb(
+                desc.foot_frames[k],
+                tuple(int(i) for i in self.leg_iv[k]),
+                tuple(int(i) + 1 for i in self.leg_iv[k]),
+                True,
+            )
+            for k in FOOT_ORDER
+        ]
+        arm = self.arm_iv
+        limbs.append(Limb(desc.ee_frame, tuple(int(i) for i in arm), tuple(int(i) + 1 for i in arm), False))
+        return limbs
 
     def home_q(self) -> np.ndarray:
         """Home configuration: base at home height, level, joints at home."""

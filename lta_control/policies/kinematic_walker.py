@@ -50,14 +50,14 @@ import pinocchio as pin
 
 from lta_control.gait.gait_table import Gait
 from lta_control.gait.scheduler import (
-    BaseState,
     GaitReference,
     GaitScheduler,
+    PlanarBaseState,
     SchedulerConfig,
     VelocityCommand,
 )
 from lta_control.model.robot_frames import RobotFrames
-from lta_control.types import JointCommand
+from lta_control.types import BaseState, JointCommand
 from lta_control.wbc.constraints import HaltConstraint
 from lta_control.wbc.errors import InfeasibleQPError
 from lta_control.wbc.feedforward import GravityFeedForward
@@ -91,16 +91,6 @@ class WalkerConfig:
     velocity_feedback: float = 1.0
     velocity_feedback_limit: float = 0.15  # m/s (rad/s: twice this)
     scheduler: dict = field(default_factory=dict)  # SchedulerConfig overrides (method, ...)
-
-
-@dataclass
-class WalkerState:
-    """Base state the walker acts on (world frame; from the estimator or the simulator)."""
-
-    position: np.ndarray  # (3,) m
-    quat_xyzw: np.ndarray  # (4,)
-    lin_vel: np.ndarray  # (3,) m/s
-    ang_vel: np.ndarray  # (3,) rad/s
 
 
 class KinematicWalker:
@@ -193,7 +183,7 @@ class KinematicWalker:
             task.set_weights(self._w_stance)
             task.set_target(self.hold[i], self._eye, self._zero6)
 
-    def measured_feet(self, state: WalkerState, q_joints: np.ndarray) -> np.ndarray:
+    def measured_feet(self, state: BaseState, q_joints: np.ndarray) -> np.ndarray:
         """(4, 3) world foot positions by leg kinematics on the given base pose, m."""
         q = self._q_meas
         q[:3], q[3:7] = state.position, state.quat_xyzw
@@ -214,7 +204,7 @@ class KinematicWalker:
         """(4, 3) foot positions of the IK model (its world), m."""
         return np.array([self.kin.placement(self.frames.feet[k]).translation for k in FOOT_ORDER])
 
-    def step(self, t: float, state: WalkerState, q_joints: np.ndarray, cmd: VelocityCommand) -> JointCommand:
+    def step(self, t: float, state: BaseState, q_joints: np.ndarray, cmd: VelocityCommand) -> JointCommand:
         """One 500 Hz tick: command U_cmd (body-yaw frame) → PD set-points."""
         t0 = time.perf_counter()
         cfg = self.config
@@ -232,7 +222,7 @@ class KinematicWalker:
         yaw = float(np.arctan2(R[1, 0], R[0, 0]))
         cmd = _capped(cmd, cfg.max_speed)
         self.command = cmd  # what the walker tracks (capped), for reports
-        ref = self.scheduler.update(cmd, BaseState(pb, yaw, state.lin_vel, float(state.ang_vel[2])))
+        ref = self.scheduler.update(cmd, PlanarBaseState(pb, yaw, state.lin_vel, float(state.ang_vel[2])))
         self.reference = ref
         # Base target: integrate the command in the target-yaw frame, leashed to the estimate.
         c, s = np.cos(self.yaw_ref), np.sin(self.yaw_ref)

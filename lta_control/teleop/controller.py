@@ -38,7 +38,7 @@ from lta_control.wbc.constraints import ComPolygonConstraint, HaltConstraint
 from lta_control.wbc.errors import InfeasibleQPError
 from lta_control.wbc.feedforward import GravityFeedForward
 from lta_control.wbc.kinematics import KinematicModel
-from lta_control.wbc.manipulability import Limb, ManipulabilityGradient
+from lta_control.wbc.manipulability import ManipulabilityGradient
 from lta_control.wbc.solver import JointLimits, WholeBodyIK
 from lta_control.wbc.tasks import ComTask, FramesOrientationTask, FrameTask, JointTask
 from robots.description import FOOT_ORDER, RobotDescription
@@ -57,19 +57,7 @@ class TeleopController:
         self.frames = RobotFrames(desc, self.kin)
         f = self.frames
         self.ik = WholeBodyIK(self.kin, JointLimits(f.lower, f.upper, f.velocity), self.config.dt)
-        limbs = [
-            Limb(
-                desc.foot_frames[k],
-                tuple(int(i) for i in f.leg_iv[k]),
-                tuple(int(i) + 1 for i in f.leg_iv[k]),
-                True,
-            )
-            for k in FOOT_ORDER
-        ]
-        limbs.append(
-            Limb(desc.ee_frame, tuple(int(i) for i in f.arm_iv), tuple(int(i) + 1 for i in f.arm_iv), False)
-        )
-        self.manipulability = ManipulabilityGradient(self.kin, limbs)
+        self.manipulability = ManipulabilityGradient(self.kin, f.limbs())
         self.feedforward = GravityFeedForward(self.kin)
         self.selector = StrategySelector(self.config.debounce_s, self.config.stream_timeout_s)
         self.all_feet: tuple[str, ...] = FOOT_ORDER

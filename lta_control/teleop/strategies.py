@@ -17,13 +17,13 @@ from lta_control.errors import LtaError
 from lta_control.gait.gait_table import Gait
 from lta_control.gait.scheduler import VelocityCommand
 from lta_control.gait.static_crawl import StaticCrawl
-from lta_control.policies.kinematic_walker import KinematicWalker, WalkerConfig, WalkerState
+from lta_control.policies.kinematic_walker import KinematicWalker, WalkerConfig
 from lta_control.teleop.mapping import RelativePoseMap, yaw_rotation
 from lta_control.teleop.single_foot import Foot
 from lta_control.teleop.strategy_base import ALL, LOCKS, ORI, POS, TS3_FOOT, Strategy
 from lta_control.teleop.strategy_context import StrategyContext
 from lta_control.teleop.strategy_id import StrategyId
-from lta_control.types import HandPose, JointCommand
+from lta_control.types import BaseState, HandPose, JointCommand
 from lta_control.wbc.constraints import HaltConstraint
 from lta_control.wbc.tasks import ComTask, FrameTask, PostureTask
 
@@ -274,11 +274,11 @@ class GaitWalk(Strategy):
             (v, wz), gait = _hand_velocity(c, self.map, self.hand), self.gait
         m = c.measured
         if m is not None:
-            state = WalkerState(m.base_pos, m.base_quat, m.base_lin_vel, m.base_ang_vel)
+            state = m.base()
             q_joints = m.q
         else:  # IK only: the IK's own base velocity stands in for a measurement
             lin, ang = w.ik_base_velocity()
-            state = WalkerState(w.q[:3].copy(), w.q[3:7].copy(), lin, ang)
+            state = BaseState(w.q[:3].copy(), w.q[3:7].copy(), lin, ang)
             q_joints = c.frames.joints_of(w.q)
         self.command = w.step(c.t, state, q_joints, VelocityCommand(float(v[0]), float(v[1]), wz, gait))
         c.q = w.q.copy()

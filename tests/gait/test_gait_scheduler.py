@@ -22,8 +22,8 @@ from lta_control.gait.gait_table import (
     select_froude_gait,
 )
 from lta_control.gait.scheduler import (
-    BaseState,
     GaitScheduler,
+    PlanarBaseState,
     SchedulerConfig,
     TransitionMethod,
     VelocityCommand,
@@ -58,8 +58,10 @@ def speed_for(omega: float) -> float:
     return math.sqrt(omega * G * LEG)
 
 
-def state(vx: float = 0.0, x: float = 0.0, y: float = 0.0, yaw: float = 0.0, vy: float = 0.0) -> BaseState:
-    return BaseState((x, y, BASE_H), yaw, (vx, vy, 0.0), 0.0)
+def state(
+    vx: float = 0.0, x: float = 0.0, y: float = 0.0, yaw: float = 0.0, vy: float = 0.0
+) -> PlanarBaseState:
+    return PlanarBaseState((x, y, BASE_H), yaw, (vx, vy, 0.0), 0.0)
 
 
 # ----------------------------------------------------------------------------- table
@@ -114,7 +116,7 @@ def test_select_froude_gait_hysteresis():
 # ----------------------------------------------------------------------------- contacts
 
 
-def simulate(sched: GaitScheduler, cmd: VelocityCommand, ticks: int, st: BaseState | None = None):
+def simulate(sched: GaitScheduler, cmd: VelocityCommand, ticks: int, st: PlanarBaseState | None = None):
     st = st or state()
     c, lo, td, kap = [], [], [], []
     for _ in range(ticks):

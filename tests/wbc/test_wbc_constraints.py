@@ -17,7 +17,7 @@ from lta_control.model.robot_frames import RobotFrames
 from lta_control.wbc.constraints import ComPolygonConstraint, HaltConstraint
 from lta_control.wbc.errors import InfeasibleQPError, WbcError
 from lta_control.wbc.kinematics import KinematicModel
-from lta_control.wbc.manipulability import Limb, ManipulabilityGradient
+from lta_control.wbc.manipulability import ManipulabilityGradient
 from lta_control.wbc.solver import JointLimits, WholeBodyIK
 from lta_control.wbc.support_polygon import convex_hull_xy, shift_target, signed_margin, support_halfplanes
 from lta_control.wbc.tasks import ComTask, FrameTask, JointTask, PostureTask
@@ -287,23 +287,7 @@ def test_non_finite_solution_is_rejected():
 
 @pytest.fixture(scope="module")
 def mgrad(desc, kin, frames) -> ManipulabilityGradient:
-    limbs = [
-        Limb(
-            desc.foot_frames[k],
-            tuple(int(i) for i in frames.leg_iv[k]),
-            tuple(int(i) + 1 for i in frames.leg_iv[k]),
-            True,
-        )
-        for k in FOOT_ORDER
-    ]
-    limbs.append(
-        Limb(
-            desc.ee_frame,
-            tuple(int(i) for i in frames.arm_iv),
-            tuple(int(i) + 1 for i in frames.arm_iv),
-            False,
-        )
-    )
+    limbs = frames.limbs()
     return ManipulabilityGradient(kin, limbs)
 
 

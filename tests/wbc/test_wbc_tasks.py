@@ -20,7 +20,6 @@ from lta_control.wbc.solver import JointLimits, WholeBodyIK
 from lta_control.wbc.support_polygon import support_halfplanes
 from lta_control.wbc.tasks import ComTask, FrameTask, JointTask, PostureTask
 from robots import registry
-from robots.description import FOOT_ORDER
 
 H = 1e-6  # central-difference step (q̇ units · s)
 SEEDS = [0, 1, 2, 3]
@@ -248,23 +247,7 @@ def test_com_matches_mass_weighted_link_positions(kin, frames):
 
 
 def _limbs(desc, frames) -> list[Limb]:
-    limbs = [
-        Limb(
-            desc.foot_frames[k],
-            tuple(int(i) for i in frames.leg_iv[k]),
-            tuple(int(i) + 1 for i in frames.leg_iv[k]),
-            True,
-        )
-        for k in FOOT_ORDER
-    ]
-    limbs.append(
-        Limb(
-            desc.ee_frame,
-            tuple(int(i) for i in frames.arm_iv),
-            tuple(int(i) + 1 for i in frames.arm_iv),
-            False,
-        )
-    )
+    limbs = frames.limbs()
     return limbs
 
 
