@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
+
+# Offscreen rendering (SimulatedBackend.render) on a machine without a display: EGL. MuJoCo
+# reads this when it is first imported, so it is set before any test imports it.
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 import pytest
 from serve_helpers import STARTED

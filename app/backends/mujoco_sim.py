@@ -88,6 +88,13 @@ class MujocoSim:
         m.actuator_forcerange[a, 1] = self._effort
         touch = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"{k}_touch") for k in FOOT_ORDER]
         self._touch_adr = np.array([m.sensor_adr[i] for i in touch])
+        try:
+            self._imu_adr = (
+                int(m.sensor_adr[m.sensor("imu_gyro").id]),
+                int(m.sensor_adr[m.sensor("imu_acc").id]),
+            )
+        except KeyError as exc:
+            raise ValueError(f"{desc.name}: MJCF lacks the IMU sensors imu_gyro / imu_acc") from exc
         self.contact_threshold = contact_threshold_n
         self.tau = np.zeros(len(names))
         self._R = np.empty(9)
@@ -163,12 +170,32 @@ class MujocoSim:
         self.tau = d.actuator_force[a].copy()  # last step's clipped torque, N m
 
     def read(self) -> MeasuredState:
-        """The simulated robot's state with its IMU sample, torques and foot forces."""
-        m = self._state()
-        m.tau = self.tau.copy()
-        m.imu = self.imu()
-        m.foot_force = self.foot_forces()
-        return m
+        """The simulated robot's state with its IMU sample, torques and foot forces.
+
+        Every array is fresh (safe to keep): slices are copied, fancy indexing copies, and
+        ``tau`` is replaced (never written into) by each :meth:`advance`.
+        """
+        d = self.data
+        fq, fv = self._free_q, self._free_v
+        qpos, qvel, sd = d.qpos, d.qvel, d.sensordata
+        quat = qpos[fq + 3 : fq + 7]
+        R = self._R
+        mujoco.mju_quat2Mat(R, quat)
+        forces = sd[self._touch_adr]  # fancy indexing: a copy
+        g, a = self._imu_adr
+        return MeasuredState(
+            t=float(d.time),
+            base_pos=qpos[fq : fq + 3].copy(),
+            base_quat=quat[[1, 2, 3, 0]],  # w x y z -> x y z w (a copy)
+            base_lin_vel=qvel[fv : fv + 3].copy(),  # world frame for a free joint
+            base_ang_vel=R.reshape(3, 3) @ qvel[fv + 3 : fv + 6],  # body -> world
+            q=qpos[self._jq],  # fancy indexing: copies
+            dq=qvel[self._jv],
+            foot_contact=forces > self.contact_threshold,
+            tau=self.tau,
+            imu=ImuSample(gyro=sd[g : g + 3].copy(), acc=sd[a : a + 3].copy()),
+            foot_force=forces,
+        )
 
     def scene(self) -> SceneDescription:
         """The MJCF's bodies and primitive geoms, in neutral terms (planes left out)."""
@@ -194,7 +221,11 @@ class MujocoSim:
         return BodyPoses(self.data.xpos.copy(), self.data.xquat.copy())
 
     def render(self, camera: str, width: int, height: int) -> np.ndarray:
-        """RGB (height, width, 3) uint8 from the MJCF camera ``camera`` (or ``"free"``)."""
+        """RGB (height, width, 3) uint8 from the MJCF camera ``camera`` (or ``"free"``).
+
+        Offscreen, through MuJoCo's own OpenGL context: on a machine without a display
+        set ``MUJOCO_GL=egl`` before mujoco is first imported (the tests do).
+        """
         renderer = self.__dict__.get("_renderer")
         if renderer is None or (renderer.width, renderer.height) != (width, height):
             renderer = self._renderer = mujoco.Renderer(self.model, height, width)
@@ -208,24 +239,6 @@ class MujocoSim:
         for g in range(m.ngeom):
             if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
                 m.geom_friction[g, 0] *= factor
-
-    def _state(self) -> MeasuredState:
-        d = self.data
-        fq, fv = self._free_q, self._free_v
-        qpos, qvel = d.qpos, d.qvel
-        quat = qpos[fq + 3 : fq + 7]
-        R = self._R
-        mujoco.mju_quat2Mat(R, quat)
-        return MeasuredState(
-            t=float(d.time),
-            base_pos=qpos[fq : fq + 3].copy(),
-            base_quat=quat[[1, 2, 3, 0]],  # w x y z -> x y z w (a copy)
-            base_lin_vel=qvel[fv : fv + 3].copy(),  # world frame for a free joint
-            base_ang_vel=R.reshape(3, 3) @ qvel[fv + 3 : fv + 6],  # body -> world
-            q=qpos[self._jq],  # fancy indexing: copies
-            dq=qvel[self._jv],
-            foot_contact=d.sensordata[self._touch_adr] > self.contact_threshold,
-        )
 
     def foot_forces(self) -> np.ndarray:
         """(4,) normal contact force per foot in FOOT_ORDER, N (touch sensors)."""
@@ -257,12 +270,5 @@ class MujocoSim:
         As for the touch sensors, MuJoCo evaluates sensors at the start of the last
         physics step: the sample is one physics step (1 ms) older than ``state()``.
         """
-        adr = self.__dict__.get("_imu_adr")
-        if adr is None:  # looked up once, on first use
-            m = self.model
-            adr = self._imu_adr = (
-                int(m.sensor_adr[m.sensor("imu_gyro").id]),
-                int(m.sensor_adr[m.sensor("imu_acc").id]),
-            )
-        d, g, a = self.data.sensordata, adr[0], adr[1]
+        d, (g, a) = self.data.sensordata, self._imu_adr
         return ImuSample(gyro=d[g : g + 3].copy(), acc=d[a : a + 3].copy())

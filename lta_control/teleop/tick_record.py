@@ -3,7 +3,8 @@
 The controller emits one :class:`TeleopTick` per tick (``TeleopController.last_tick``);
 the loop puts it in its ``TickRecord.info`` and sinks read it there (the replay report
 metrics, the console's snapshots, telemetry), never the controller's internals. Plain
-frozen data: it crosses processes (the replay metrics worker pickles it).
+data, built fresh every tick and never changed after (not frozen only because a
+frozen dataclass costs ~1.5 µs more to build per tick).
 Frames: world, metres; codes thumb..pinky, 1 = closed.
 """
 
@@ -16,7 +17,7 @@ import numpy as np
 from lta_control.types import Code
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class TeleopTick:
     """One controller tick.
 
