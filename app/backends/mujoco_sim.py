@@ -147,7 +147,7 @@ class MujocoSim:
         to the joint range. The feed-forward is not clipped on its own: the drive clips the
         *total* torque (PD + feed-forward) to the effort limit every physics step, as a real
         drive does; clipping ``tau_ff`` first would change what a saturated joint gets."""
-        q = np.clip(cmd.q, self._lower, self._upper)
+        q = np.minimum(np.maximum(cmd.q, self._lower), self._upper)  # np.clip's overhead is 2x
         sent = JointCommand(q=q, dq=cmd.dq, tau_ff=cmd.tau_ff, kp=cmd.kp, kd=cmd.kd)
         m, a = self.model, self._act
         m.actuator_gainprm[a, 0] = sent.kp
