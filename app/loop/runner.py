@@ -14,8 +14,10 @@ here; what differs between them is which parts they plug in:
 - a **clock** (:mod:`app.loop.clocks`) paces the ticks: as fast as possible, or to the
   wall clock.
 
-The state is read once per tick, after the backend has advanced: that reading is the
-record's ``after`` and the next tick's ``state``.
+On a simulated backend the state is read once per tick, after the backend has advanced:
+that reading is the record's ``after`` and the next tick's ``state`` (nothing moves in
+between). On a real robot time passes by itself, so each tick reads the freshest sample
+at its start (``state``) and again once the command is sent (``after``).
 """
 
 from __future__ import annotations
@@ -89,6 +91,8 @@ class ControlLoop(Generic[C]):
         clock.start()
         while clock.begin_tick():
             t = clock.t
+            if advance is None:
+                state = backend.read()
             command = source(t)
             sent = backend.send(controller.step(t, state, command))
             if advance is not None:

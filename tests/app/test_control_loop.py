@@ -1,0 +1,127 @@
+"""The one control loop: its order of calls, its clocks and its sinks' power to stop it.
+
+The backends here are recording doubles (the loop's contract is the order in which it
+calls them, whatever the robot); the real MuJoCo backend is tested in test_mujoco_backend.py.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from app.backends.base import BackendMode, BodyPoses, SceneDescription
+from app.loop.clocks import PacedClock, SimClock
+from app.loop.runner import ControlLoop, TickRecord
+from lta_control.types import JointCommand, MeasuredState
+
+N = 2
+
+
+def _state(t: float) -> MeasuredState:
+    z = np.zeros(3)
+    return MeasuredState(t, z, np.array([0, 0, 0, 1.0]), z, z, np.zeros(N), np.zeros(N), np.ones(4, bool))
+
+
+class RealRobot:
+    """A Backend with no advance(): time passes by itself."""
+
+    def __init__(self) -> None:
+        self.calls: list[str] = []
+        self.t = 0.0
+
+    joint_names = ("a", "b")
+    mode = BackendMode.RUN
+
+    def connect(self) -> None: ...
+
+    def close(self) -> None: ...
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc: object) -> None: ...
+
+    def read(self) -> MeasuredState:
+        self.calls.append("read")
+        return _state(self.t)
+
+    def send(self, cmd: JointCommand) -> JointCommand:
+        self.calls.append("send")
+        return JointCommand(np.clip(cmd.q, -1.0, 1.0), cmd.dq, cmd.tau_ff, cmd.kp, cmd.kd)
+
+    def scene(self) -> SceneDescription:
+        return SceneDescription((), ())
+
+    def body_poses(self) -> BodyPoses:
+        return BodyPoses(np.zeros((0, 3)), np.zeros((0, 4)))
+
+
+class SimRobot(RealRobot):
+    """A SimulatedBackend: the loop advances its time."""
+
+    def advance(self, dt: float) -> None:
+        self.calls.append("advance")
+        self.t += dt
+
+    @property
+    def time(self) -> float:
+        return self.t
+
+    def render(self, camera: str, width: int, height: int) -> np.ndarray:
+        return np.zeros((height, width, 3), np.uint8)
+
+
+class Echo:
+    """Commands q = the source's number; keeps a record of each tick."""
+
+    def __init__(self) -> None:
+        self.seen: list[tuple[float, float, float]] = []
+
+    def step(self, t: float, state: MeasuredState, command: float) -> JointCommand:
+        self.seen.append((t, state.t, command))
+        self.last_tick = ("tick", t)
+        z = np.zeros(N)
+        return JointCommand(np.full(N, command), z, z, z, z)
+
+
+class Keep:
+    def __init__(self, stop_at: int | None = None) -> None:
+        self.recs: list[TickRecord] = []
+        self.stop_at = stop_at
+
+    def on_tick(self, rec: TickRecord) -> bool:
+        self.recs.append(rec)
+        return rec.i == self.stop_at
+
+
+def test_a_simulated_backend_is_read_once_per_tick_after_it_advanced():
+    robot, ctl, sink = SimRobot(), Echo(), Keep()
+    ControlLoop(robot, ctl, lambda t: 2.0, SimClock(0.002, 3), [sink]).run()
+    assert robot.calls == ["read"] + ["send", "advance", "read"] * 3
+    # each tick's state is the previous tick's after; the command went through the backend's clip
+    assert [r.state.t for r in sink.recs] == [0.0, 0.002, 0.004]
+    assert [round(r.after.t, 6) for r in sink.recs] == [0.002, 0.004, 0.006]
+    assert all(np.all(r.sent.q == 1.0) and r.command == 2.0 for r in sink.recs)
+    assert [r.info for r in sink.recs] == [("tick", 0.0), ("tick", 0.002), ("tick", 0.004)]
+
+
+def test_a_real_robot_is_read_at_the_start_of_each_tick_and_after_the_send():
+    robot = RealRobot()
+    ControlLoop(robot, Echo(), lambda t: 0.5, SimClock(0.002, 2), [Keep()]).run()
+    assert robot.calls == ["read"] + ["read", "send", "read"] * 2
+
+
+def test_a_sink_ends_the_run_and_the_others_still_see_that_tick():
+    first, second = Keep(stop_at=4), Keep()
+    loop = ControlLoop(SimRobot(), Echo(), lambda t: 0.0, SimClock(0.002, 100), [first, second])
+    loop.run()
+    assert loop.ticks == 5 and len(first.recs) == len(second.recs) == 5
+
+
+def test_the_paced_clock_counts_ticks_and_stops_after_max_ticks():
+    clock = PacedClock(0.002, rest_s=0.0, max_cpu_share=0.94, spin=False, max_ticks=7)
+    ctl = Echo()
+    ControlLoop(SimRobot(), ctl, lambda t: 0.0, clock, []).run()
+    assert clock.ticks == 7 and len(ctl.seen) == 7
+    # the paced clock's time is the sum of its periods
+    assert np.allclose([s[0] for s in ctl.seen], np.arange(7) * 0.002)
+    assert clock.deadline_misses >= 0 and set(clock.timing()) >= {"work_us", "late_us", "recent_misses"}
