@@ -211,9 +211,9 @@ class ControlService:
             self.error = f"tune: {name!r} is not tunable ({sorted(TUNABLE)})"
             return
         setattr(self.ctl.config, name, value)
-        task = {"ee_gain": "ee", "base_gain": "base"}.get(name)
-        if task is not None and task in self.ctl.ik.tasks:
-            self.ctl.ik.tasks[task].gain = value
+        frame = {"ee_gain": self.ctl.desc.ee_frame, "base_gain": self.ctl.desc.base_frame}.get(name)
+        if frame is not None:
+            self.ctl.problem.retune(frame, value)
 
     def _hold_command(self, state: MeasuredState) -> JointCommand:
         """E-stop: PD on the measured joints with zero velocity (damped hold)."""
@@ -287,7 +287,7 @@ class ControlService:
         margin = None
         if len(ctl.stance) >= 3 and feet:
             margin = signed_margin(com[:2], np.array([feet[k][:2] for k in ctl.stance])) * 1e3
-        target = ctl.targets.get("ee")
+        target = ctl.ee_target
         ee_err = None
         if target is not None and ctl.strategy_name.startswith("TS1"):
             ee_err = float(np.linalg.norm(target[0] - ee)) * 1e3

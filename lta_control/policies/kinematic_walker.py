@@ -111,6 +111,7 @@ class KinematicWalker:
             self.kin, desc.base_frame, np.ones(6) * cfg.w_base, cfg.base_gain, name="base"
         )
         self.ik.add_task(self.base_task)
+        self.arm_weld: HaltConstraint | None = None
         self._weld_arm()
         self.foot_tasks = [
             FrameTask(self.kin, desc.foot_frames[k], _POS * cfg.w_stance, cfg.foot_gain, name=f"foot:{k}")
@@ -154,8 +155,9 @@ class KinematicWalker:
     def _weld_arm(self) -> None:
         """Lock the EE to the base where it is now (6-DoF halt relative to the base, eq 3.12)."""
         d = self.desc
-        self.ik.add_constraint(
-            HaltConstraint(self.kin, d.ee_frame, np.ones(6, bool), relative_to=d.base_frame, name="ee@base")
+        self.arm_weld = self.ik.replace_constraint(
+            self.arm_weld,
+            HaltConstraint(self.kin, d.ee_frame, np.ones(6, bool), relative_to=d.base_frame, name="ee@base"),
         )
 
     def reset(self, q: np.ndarray) -> None:

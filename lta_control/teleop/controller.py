@@ -25,22 +25,23 @@ from lta_control.gait.gait_table import Gait
 from lta_control.gait.static_crawl import StaticCrawl
 from lta_control.model.measured_kinematics import MeasuredKinematics, pull_base_toward
 from lta_control.model.robot_frames import RobotFrames
-from lta_control.policies.kinematic_walker import KinematicWalker
+from lta_control.policies.kinematic_walker import KinematicWalker, WalkerConfig
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.crawl_problem import CrawlProblem
 from lta_control.teleop.hand_code import Selection, StrategySelector
+from lta_control.teleop.ik_problem import IkProblem
 from lta_control.teleop.mapping import yaw_rotation
-from lta_control.teleop.strategies import ALL, POS, Strategy, make_strategy
+from lta_control.teleop.problem import Pose, StrategyUpdate
+from lta_control.teleop.strategies import Strategy, make_strategy
 from lta_control.teleop.strategy_id import StrategyId
 from lta_control.teleop.tick_record import TeleopTick
 from lta_control.types import HandPose, JointCommand, MeasuredState, OperatorFrame
-from lta_control.wbc.constraints import ComPolygonConstraint, HaltConstraint
 from lta_control.wbc.errors import InfeasibleQPError
 from lta_control.wbc.feedforward import GravityFeedForward
 from lta_control.wbc.kinematics import KinematicModel
 from lta_control.wbc.manipulability import ManipulabilityGradient
 from lta_control.wbc.solver import JointLimits, WholeBodyIK
-from lta_control.wbc.tasks import ComTask, FramesOrientationTask, FrameTask, JointTask
+from lta_control.wbc.tasks import JointTask
 from robots.description import FOOT_ORDER, RobotDescription
 
 
@@ -49,6 +50,8 @@ class TeleopController:
 
     #: whole-body control (tasks, halts, CoM polygon); the direct baseline has none
     wbc = True
+    #: the IK problem's class (the direct baseline's keeps only the commanded limb's tasks)
+    problem_class: type[IkProblem] = IkProblem
 
     def __init__(self, desc: RobotDescription, config: TeleopConfig | None = None) -> None:
         self.desc = desc
@@ -87,12 +90,12 @@ class TeleopController:
         self.joint_task = JointTask(
             self.kin, self.config.w_joint, self.config.w_mnp, self.manipulability if self.wbc else None
         )
-        self.stance: tuple[str, ...] = FOOT_ORDER
+        self.problem = self.problem_class(self.desc, self.config, self.kin, self.frames, self.ik)
+        self.problem.joint_task = self.joint_task
         self.gripper_closed = False
         self.gripper_q = self.desc.gripper_open
         self.strategy: Strategy = make_strategy(self, StrategyId.TS0)
         self.pending: Selection | None = None
-        self.targets: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.com_residual: np.ndarray | None = None
         self.velocity_command = np.zeros(3)
         self.auto_steps = 0
@@ -105,87 +108,29 @@ class TeleopController:
         self.measured: MeasuredState | None = None
         self.last_tick: TeleopTick | None = None  # what the last step did (sinks read it)
         self.walk_crawl: StaticCrawl | None = None  # crawl_step's planner (no operator)
-        self._foot_orientation = True
+        self._own_command: JointCommand | None = None  # this tick's, from a strategy that drives
         self._hold_tick = False  # skip the solve this tick (a strategy was just built)
-        self._poly_tick = 0
         self.measured_feet: dict[str, np.ndarray] | None = None
         self.measured_com: np.ndarray | None = None
         self.measured_kin = MeasuredKinematics(self.kin, self.frames)
-        self.reset_problem(self.stance)
+        self.problem.reset(FOOT_ORDER)
 
-    # -- problem building blocks (used by strategies) ------------------------------
-    def reset_problem(self, stance: tuple[str, ...], foot_orientation: bool = True) -> None:
-        """Fresh QP: joint task (eq 3.11), halted stance feet, CoM polygon (eq 3.7).
+    # -- what strategies read (StrategyContext) --------------------------------------
+    @property
+    def stance(self) -> tuple[str, ...]:
+        """The stance feet (halted in the IK; a walker-driven TS4: its planned stance)."""
+        return self.problem.stance
 
-        ``foot_orientation``: add the low-weight stance-shank orientation holds (not
-        while crawling: a swing leg lands with whatever shank angle the step left).
-        """
-        self.ik.clear()
-        self.targets = {}
-        self._foot_orientation = foot_orientation
-        self.ik.add_task(self.joint_task)
-        self.foot_orientation = FramesOrientationTask(
-            self.kin,
-            np.array([1.0, 1.0, 0.0]) * self.config.w_foot_orientation,
-            self.config.foot_gain,
-            name="feet_orientation",
-        )
-        if self.config.w_foot_orientation > 0.0 and foot_orientation:
-            self.ik.add_task(self.foot_orientation)
-        self.stance = ()
-        self.set_stance(stance)
-        if self.config.camera_task:
-            self.camera_task = self.ik.add_task(
-                FrameTask(
-                    self.kin,
-                    self.desc.camera_frame,
-                    np.array([0, 0, 0] + [self.config.w_camera] * 3),
-                    self.config.base_gain,
-                    name="camera",
-                )
-            )
+    @property
+    def ee_target(self) -> Pose | None:
+        """The EE pose the operator commands (world), while a strategy commands one."""
+        return self.problem.ee_target
 
-    def set_stance(self, stance: tuple[str, ...]) -> None:
-        """Halt the stance feet in position (latched where they are now) and bound the CoM."""
-        for k in self.stance:
-            if k not in stance:
-                self.ik.remove_constraint(f"halt:{k}")
-                self.foot_orientation.remove(k)
-        for k in stance:
-            if k not in self.stance or f"halt:{k}" not in self.ik.constraints:
-                self.ik.add_constraint(
-                    HaltConstraint(
-                        self.kin,
-                        self.desc.foot_frames[k],
-                        POS,
-                        name=f"halt:{k}",
-                        rolling_radius=self.desc.foot_radius if self.config.rolling_feet else 0.0,
-                    )
-                )
-                if self.config.w_foot_orientation > 0.0 and self._foot_orientation:
-                    # Low-weight shank-orientation hold: a sphere foot whose shank pitches
-                    # rolls, and its centre moves by r Δθ; holding the orientation softly
-                    # lets the QP prefer motions that do not roll the stance feet.
-                    self.foot_orientation.add(k, self.desc.foot_frames[k])
-        self.stance = tuple(stance)
-        if len(stance) >= 3:
-            if self.measured_feet is not None:
-                pts = np.array([self.measured_feet[k][:2] for k in stance])
-            else:
-                pts = np.array([self.ik.constraints[f"halt:{k}"].p_lock[:2] for k in stance])
-            self.ik.add_constraint(ComPolygonConstraint(pts, margin=self.config.com_margin))
-        else:
-            self.ik.remove_constraint("com_polygon")
-
-    def hold_base(self, weight: float, mask: np.ndarray = ALL) -> FrameTask:
-        return self.ik.add_task(
-            FrameTask(self.kin, self.desc.base_frame, weight * mask, self.config.base_gain, name="base_hold")
-        )
-
-    def hold_ee(self, weight: float, mask: np.ndarray = ALL) -> FrameTask:
-        return self.ik.add_task(
-            FrameTask(self.kin, self.desc.ee_frame, weight * mask, self.config.ee_gain, name="ee_hold")
-        )
+    def kinematic_walker(self) -> KinematicWalker:
+        """TS4's walker for periodic gaits (BGS + its own IK-WBC), built on first use."""
+        if self.walker is None:
+            self.walker = KinematicWalker(self.desc, WalkerConfig(dt=self.config.dt))
+        return self.walker
 
     def foot_positions(self) -> dict[str, np.ndarray]:
         return {k: self.kin.placement(self.frames.feet[k]).translation.copy() for k in FOOT_ORDER}
@@ -247,16 +192,35 @@ class TeleopController:
                 base_yaw=self.base_yaw(),
                 config=self.config.crawl,
             )
-            self.begin_crawl(crawl)
+            self.crawl_problem = CrawlProblem(self, crawl)
+            self.problem.install(self.crawl_problem.problem)
             # A label only (the crawl is driven here, not by a strategy's update).
             self.strategy = Strategy(self, StrategyId.TS4)
             self.transitions.append((StrategyId.TS4, t))
-        self.crawl_tick(crawl, np.asarray(v_body, dtype=float), float(yaw_rate))
+        assert self.crawl_problem is not None
+        self._own_command = None
+        self._apply(self.crawl_problem.tick(crawl, np.asarray(v_body, dtype=float), float(yaw_rate)))
         self.velocity_command = np.array([v_body[0], v_body[1], yaw_rate])
         return self._solve_and_command(t0)
 
+    def _apply(self, u: StrategyUpdate) -> None:
+        """A strategy's tick outcome: the IK problem's changes, then the controller's own."""
+        self.problem.apply(u)
+        if u.velocity_command is not None:
+            self.velocity_command = u.velocity_command
+        if u.auto_step:
+            self.auto_steps += 1
+        if u.q is not None:
+            self.q = u.q
+        if u.support is not None:
+            self.problem.stance = u.support  # no halts: this IK is not solved while it drives
+        if u.qp_failures:
+            self.qp_failures += u.qp_failures
+            self.last_error = u.error
+        self._own_command = u.command
+
     def _solve_and_command(self, t0: float) -> JointCommand:
-        own = self.strategy.joint_command()
+        own = self._own_command
         if own is not None:  # TS4 with a periodic gait: the walker solved its own IK
             self.qp_solve_us = self.walker.tick_us if self.walker is not None else 0.0
             self.dq = np.zeros(self.kin.nv)
@@ -279,8 +243,8 @@ class TeleopController:
                 self.last_error = str(exc)
                 dq = np.zeros(self.kin.nv)
             self.qp_solve_us = (time.perf_counter() - ts) * 1e6
-            com_task = self.ik.tasks.get("com")
-            if isinstance(com_task, ComTask):
+            com_task = self.problem.com_task
+            if com_task is not None:
                 self.com_residual = self.kin.J_com @ dq - com_task.desired_velocity
         else:
             self.qp_solve_us = 0.0
@@ -303,7 +267,7 @@ class TeleopController:
         return cmd
 
     def _tick_record(self, qp_failed: bool) -> TeleopTick:
-        ee = self.targets.get("ee")
+        ee = self.problem.ee_target
         sel = self.selector
         measured = self.measured_feet is not None
         return TeleopTick(
@@ -314,7 +278,7 @@ class TeleopController:
             left_code=getattr(sel, "left_code", None),
             right_code=getattr(sel, "right_code", None),
             ee_target=None if ee is None else ee[0],
-            ee_halted="halt:ee" in self.ik.constraints,
+            ee_halted=self.problem.ee_halted,
             stance=self.stance,
             ee_measured=self.measured_kin.ee_position() if measured else None,
             com_measured=self.measured_com,
@@ -351,23 +315,10 @@ class TeleopController:
         """
         if m is None:
             self.measured_feet, self.measured_com = None, None
+            self.problem.follow_measured_feet(None)
             return
         self.measured_com, self.measured_feet = self.measured_kin.update(m)
-        if self.config.halt_feet_at_measured:
-            # A halted foot is where the robot's foot really is: the lock follows the
-            # measured foot (rolling of the sphere, PD lag), so the IK solves the legs
-            # around the real contacts instead of pulling toward a stale belief.
-            for k in self.stance:
-                h = self.ik.constraints.get(f"halt:{k}")
-                if isinstance(h, HaltConstraint):
-                    h.p_lock = self.measured_feet[k]
-        poly = self.ik.constraints.get("com_polygon")
-        # Stance feet move by millimetres per second at most: refresh the polygon at 50 Hz
-        # (and whenever the stance set changes, in set_stance).
-        self._poly_tick += 1
-        if isinstance(poly, ComPolygonConstraint) and len(self.stance) >= 3 and self._poly_tick >= 10:
-            self._poly_tick = 0
-            poly.set_polygon(np.array([self.measured_feet[k][:2] for k in self.stance]))
+        self.problem.follow_measured_feet(self.measured_feet)
 
     def support_points(self, feet: tuple[str, ...]) -> np.ndarray:
         """(k, 2) ground positions of ``feet``: measured if available, else the IK's."""
@@ -403,18 +354,20 @@ class TeleopController:
 
     def _switch(self, sel: Selection, hand: HandPose | None) -> None:
         if sel.strategy == self.strategy.name and not self.strategy.finishing:
-            self.strategy.update(hand)
+            self._apply(self.strategy.update(hand))
             return
         if self.strategy.busy:
-            self.strategy.finish()
+            self._apply(self.strategy.finish())
             return
         new = self._make(sel.strategy)
         self.strategy = new
         self.transitions.append((sel.strategy, self.t))
         self._before_enter(new)
-        new.enter(hand)
+        problem = new.enter(hand)
+        if problem is not None:
+            self.problem.install(problem)
         self._after_enter(new)
-        new.update(hand)
+        self._apply(new.update(hand))
         # Building a strategy's problem costs ~0.5-1 ms; that tick holds (dq = 0, as TS0
         # does) and the first solve runs on the next one, so the switch tick stays inside
         # the 2 ms deadline. A 2 ms pause at a switch that the 0.25 s debounce precedes.

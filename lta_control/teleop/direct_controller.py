@@ -2,7 +2,8 @@
 
 The commanded limb's joints alone move: the arm in TS1, the TS3 foot's own leg (no CoM
 shift first), every joint in TS5; base and legs are otherwise frozen, and there are no
-whole-body tasks, halts or CoM polygon. Base strategies (TS2) and locomotion (TS4) are
+whole-body tasks, halts or CoM polygon (:class:`~lta_control.teleop.ik_problem.DirectIkProblem`
+keeps only a strategy's ``limb`` tasks). Base strategies (TS2) and locomotion (TS4) are
 impossible without the WBC: they hold, as TS0 does, under their own name. Joint limits
 stay enforced. ``lta-console replay --controller direct``; on the sample clip it falls
 when TS3a lifts a foot.
@@ -11,6 +12,7 @@ when TS3a lifts a foot.
 from __future__ import annotations
 
 from lta_control.teleop.controller import TeleopController
+from lta_control.teleop.ik_problem import DirectIkProblem, IkProblem
 from lta_control.teleop.strategies import TS3_FOOT, Strategy, make_strategy
 from lta_control.teleop.strategy_id import StrategyId
 
@@ -19,15 +21,7 @@ class DirectController(TeleopController):
     """TeleopController with the whole-body parts taken out (see the module docstring)."""
 
     wbc = False
-
-    def reset_problem(self, stance: tuple[str, ...], foot_orientation: bool = True) -> None:
-        self.ik.clear()
-        self.targets = {}
-        self._foot_orientation = foot_orientation
-        self.stance = stance
-
-    def set_stance(self, stance: tuple[str, ...]) -> None:
-        self.stance = stance
+    problem_class: type[IkProblem] = DirectIkProblem
 
     def _make(self, name: StrategyId | str) -> Strategy:
         sid = StrategyId(name)
@@ -52,8 +46,3 @@ class DirectController(TeleopController):
             free = list(range(6, self.kin.nv))
         locked = [i for i in range(self.kin.nv) if i not in free]
         self.ik.lock(locked)
-        for name in list(self.ik.tasks):
-            if name not in ("ee", "foot", "posture"):
-                self.ik.remove_task(name)
-        for name in list(self.ik.constraints):
-            self.ik.remove_constraint(name)

@@ -12,7 +12,8 @@ import numpy as np
 
 from lta_control.errors import LtaError
 from lta_control.teleop.mapping import RelativePoseMap
-from lta_control.teleop.strategy_base import ALL, TS3_FOOT, Strategy
+from lta_control.teleop.problem import NO_UPDATE, Problem, StrategyUpdate
+from lta_control.teleop.strategy_base import ALL, TS3_FOOT, Strategy, base_hold_task
 from lta_control.types import HandPose
 from lta_control.wbc.constraints import HaltConstraint
 from lta_control.wbc.support_polygon import shift_target, signed_margin
@@ -48,7 +49,7 @@ class Foot(Strategy):
     during the shift goes straight to done (no foot was lifted).
     """
 
-    def enter(self, hand: HandPose | None) -> None:
+    def enter(self, hand: HandPose | None) -> Problem:
         c = self.ctl
         cfg = c.config
         self.foot = TS3_FOOT[self.name]
@@ -56,10 +57,9 @@ class Foot(Strategy):
         self.phase = Phase.SHIFT
         self.t_phase = 0.0
         self.ground_z = c.kin.placement(c.frames.feet[self.foot]).translation[2]
-        c.reset_problem(stance=c.all_feet)
-        c.ik.add_constraint(HaltConstraint(c.kin, c.desc.ee_frame, ALL, name="halt:ee"))
-        c.hold_base(cfg.w_base_hold, np.array([0, 0, 1, 1, 1, 1], dtype=bool))
-        self.com_task = c.ik.add_task(ComTask(c.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), cfg.com_gain))
+        halt = HaltConstraint(c.kin, c.desc.ee_frame, ALL, name="halt:ee")
+        hold = base_hold_task(c, cfg.w_base_hold, np.array([0, 0, 1, 1, 1, 1], dtype=bool))
+        self.com_task = ComTask(c.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), cfg.com_gain)
         self.com_from = c.kin.com[:2].copy()
         self.tri = c.support_points(self.others)
         # Goal in the IK CoM's terms, depth measured on the real support triangle.
@@ -67,6 +67,7 @@ class Foot(Strategy):
         self.com_goal = shift_target(c.com_xy(), self.tri, cfg.ts3_triangle_margin) + offset
         self.hand0 = hand
         self.map = RelativePoseMap(cfg.mu_position, cfg.mu_rotation)
+        return Problem(stance=c.all_feet, tasks=(hold, self.com_task), constraints=(halt,), ee_halt=halt)
 
     def _go(self, phase: Phase) -> None:
         """Enter ``phase`` (its clock from 0); only the transitions of the table."""
@@ -82,7 +83,7 @@ class Foot(Strategy):
         s = min(self.t_phase / duration, 1.0)
         return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))  # minimum jerk
 
-    def update(self, hand: HandPose | None) -> None:
+    def update(self, hand: HandPose | None) -> StrategyUpdate:
         c = self.ctl
         cfg = c.config
         self.t_phase += cfg.dt
@@ -96,7 +97,7 @@ class Foot(Strategy):
             elif not c.wbc or (
                 s >= 1.0 and inside and c.body_settled()
             ):  # the baseline has no CoM shift: the foot lifts at once (Fig. 3.5)
-                self._lift(hand)
+                return self._lift(hand)
         elif self.phase is Phase.LIFT:
             s = self._smooth(cfg.ts3_lift_s)
             p = self.p_ground + np.array([0.0, 0.0, cfg.foot_clearance * s])
@@ -119,7 +120,6 @@ class Foot(Strategy):
                     p = self.p_lifted + d * (cfg.ts3_max_offset / n)
                 p[2] = max(p[2], self.ground_z + 0.01)
                 self.foot_task.set_target(p, np.eye(3))
-                c.targets["foot"] = (p, np.eye(3))
         elif self.phase is Phase.LOWER:
             s = self._smooth(cfg.ts3_lower_s)
             p = self.p_from.copy()
@@ -127,50 +127,48 @@ class Foot(Strategy):
             if s >= 1.0 and not c.foot_in_contact(self.foot) and self.probe < cfg.crawl.probe_depth:
                 self.probe += cfg.crawl.probe_speed * cfg.dt  # not down yet: keep searching for the ground
                 p[2] -= self.probe
-            elif s >= 1.0:
-                self._recenter()
-            self.foot_task.set_target(p, np.eye(3))
+                self.foot_task.set_target(p, np.eye(3))
+            else:
+                self.foot_task.set_target(p, np.eye(3))
+                if s >= 1.0:
+                    return self._recenter()
         elif self.phase is Phase.RECENTER:
             s = self._smooth(cfg.ts3_recenter_s)
             self.com_task.target[:2] = (1 - s) * self.com_from + s * self.com_goal
             if s >= 1.0:
                 self._go(Phase.DONE)
+        return NO_UPDATE
 
-    def finish(self) -> None:
+    def finish(self) -> StrategyUpdate:
         self.finishing = True
-        if self.phase is Phase.LIFT:  # let the lift complete its profile, then lower
-            self.update(None)
-            if self.phase is Phase.TELEOP:
-                self._lower()
-            return
-        self.update(None)
+        u = self.update(None)
+        if self.phase is Phase.TELEOP:  # the lift completed its profile this tick: lower
+            self._lower()
+        return u
 
-    def _lift(self, hand: HandPose | None) -> None:
+    def _lift(self, hand: HandPose | None) -> StrategyUpdate:
         c = self.ctl
         cfg = c.config
         self._go(Phase.LIFT)
-        c.set_stance(self.others)
         self.p_ground = c.kin.placement(c.frames.feet[self.foot]).translation.copy()
-        self.foot_task = c.ik.add_task(
-            FrameTask(
-                c.kin,
-                c.desc.foot_frames[self.foot],
-                np.array([cfg.w_foot] * 3 + [0.0] * 3),
-                cfg.foot_gain,
-                name="foot",
-            )
+        self.foot_task = FrameTask(
+            c.kin,
+            c.desc.foot_frames[self.foot],
+            np.array([cfg.w_foot] * 3 + [0.0] * 3),
+            cfg.foot_gain,
+            name="foot",
         )
+        return StrategyUpdate(stance=self.others, add=(self.foot_task,))
 
     def _lower(self) -> None:
         self._go(Phase.LOWER)
         self.probe = 0.0
         self.p_from = self.ctl.kin.placement(self.ctl.frames.feet[self.foot]).translation.copy()
 
-    def _recenter(self) -> None:
+    def _recenter(self) -> StrategyUpdate:
         c = self.ctl
-        c.ik.remove_task("foot")
-        c.set_stance(c.all_feet)
         self._go(Phase.RECENTER)
         self.com_from = c.kin.com[:2].copy()
         feet = c.foot_positions()
         self.com_goal = np.array([feet[k][:2] for k in c.all_feet]).mean(axis=0)
+        return StrategyUpdate(stance=c.all_feet, remove=(self.foot_task,))

@@ -1,10 +1,12 @@
 """Teleoperation strategies TS0-TS5 (thesis Table 3.1, §3.2.3).
 
-Each strategy configures the WBC's tasks and constraints on entry (anchored at
-the current IK state, so nothing jumps) and updates targets every tick from the
-right hand. Strategies that leave the robot in a state that must not be
-abandoned (a foot in the air, a crawl step half done) report ``busy`` and are
-driven to a safe end by :meth:`Strategy.finish` before the next one starts.
+Each strategy returns its IK problem on entry (a :class:`~lta_control.teleop.problem.Problem`,
+anchored at the current IK state, so nothing jumps) and, every tick, moves its tasks'
+targets from the right hand and returns a :class:`~lta_control.teleop.problem.StrategyUpdate`
+(stance changes, swing tasks, the EE target, a gait's velocity command); the controller
+applies both. Strategies that leave the robot in a state that must not be abandoned (a
+foot in the air, a crawl step half done) report ``busy`` and are driven to a safe end by
+:meth:`Strategy.finish` before the next one starts.
 """
 
 from __future__ import annotations
@@ -17,15 +19,25 @@ from lta_control.errors import LtaError
 from lta_control.gait.gait_table import Gait
 from lta_control.gait.scheduler import VelocityCommand
 from lta_control.gait.static_crawl import StaticCrawl
-from lta_control.policies.kinematic_walker import KinematicWalker, WalkerConfig
+from lta_control.teleop.crawl_problem import CrawlProblem
 from lta_control.teleop.mapping import RelativePoseMap, yaw_rotation
+from lta_control.teleop.problem import NO_UPDATE, Problem, StrategyUpdate
 from lta_control.teleop.single_foot import Foot
-from lta_control.teleop.strategy_base import ALL, LOCKS, ORI, POS, TS3_FOOT, Strategy
+from lta_control.teleop.strategy_base import (
+    ALL,
+    LOCKS,
+    ORI,
+    POS,
+    TS3_FOOT,
+    Strategy,
+    base_hold_task,
+    ee_hold_task,
+)
 from lta_control.teleop.strategy_context import StrategyContext
 from lta_control.teleop.strategy_id import StrategyId
-from lta_control.types import BaseState, HandPose, JointCommand
+from lta_control.types import BaseState, HandPose
 from lta_control.wbc.constraints import HaltConstraint
-from lta_control.wbc.tasks import ComTask, FrameTask, PostureTask
+from lta_control.wbc.tasks import ComTask, FrameTask, PostureTask, Task
 
 
 class Hold(Strategy):
@@ -37,48 +49,47 @@ class Hold(Strategy):
 class EndEffector(Strategy):
     """TS1a/b/c: feet locked, EE pose / orientation / position follows the hand."""
 
-    def enter(self, hand: HandPose | None) -> None:
+    def enter(self, hand: HandPose | None) -> Problem:
         c = self.ctl
-        c.reset_problem(stance=c.all_feet)
         cfg = c.config
-        c.hold_base(cfg.w_base_hold)
-        self.task = c.ik.add_task(
-            FrameTask(
-                c.kin,
-                c.desc.ee_frame,
-                np.full(6, cfg.w_ee),
-                cfg.ee_gain,
-                name="ee",
-                max_speed=cfg.ee_max_speed,
-            )
+        hold = base_hold_task(c, cfg.w_base_hold)
+        self.task = FrameTask(
+            c.kin,
+            c.desc.ee_frame,
+            np.full(6, cfg.w_ee),
+            cfg.ee_gain,
+            name="ee",
+            max_speed=cfg.ee_max_speed,
         )
         M = c.kin.placement(c.frames.ee)
         self.map = RelativePoseMap(cfg.mu_position, cfg.mu_rotation)
         assert hand is not None
         self.map.anchor(hand, M.translation, M.rotation, c.kin.placement(c.frames.base).rotation)
         self.p0, self.R0 = M.translation.copy(), M.rotation.copy()
+        return Problem(stance=c.all_feet, tasks=(hold,), limb=(self.task,))
 
-    def update(self, hand: HandPose | None) -> None:
+    def update(self, hand: HandPose | None) -> StrategyUpdate:
         if hand is None:
-            return
+            return NO_UPDATE
         p, R = self.map.target(hand)
         if self.name is StrategyId.TS1B:
             p = self.p0
         elif self.name is StrategyId.TS1C:
             R = self.R0
         self.task.set_target(p, R)
-        self.ctl.targets["ee"] = (p, R)
+        return StrategyUpdate(ee_target=(p, R))
 
 
 class Base(Strategy):
     """TS2a (EE position halted) and TS2b (EE pose halted, automatic stepping, eq 3.13)."""
 
-    def enter(self, hand: HandPose | None) -> None:
+    def enter(self, hand: HandPose | None) -> Problem:
         c = self.ctl
         cfg = c.config
         self.stepping: StaticCrawl | None = None
+        self.steps: CrawlProblem | None = None
         self._breach_since: float | None = None
-        self._setup_track()
+        problem = self._track_problem()
         M = c.kin.placement(c.frames.base)
         self.map = RelativePoseMap(cfg.mu_position, cfg.mu_rotation)
         assert hand is not None
@@ -86,65 +97,67 @@ class Base(Strategy):
         self.base_p0 = M.translation.copy()
         self.com0 = c.kin.com.copy()
         self.hand = hand
+        return problem
 
-    def _setup_track(self) -> None:
+    def _track_problem(self) -> Problem:
+        """Four feet halted, the base tracking the hand, the EE halted in the world."""
         c = self.ctl
         cfg = c.config
-        c.reset_problem(stance=c.all_feet)
-        self.base_task = c.ik.add_task(
-            FrameTask(c.kin, c.desc.base_frame, np.full(6, cfg.w_base), cfg.base_gain, name="base")
+        self.base_task = FrameTask(
+            c.kin, c.desc.base_frame, np.full(6, cfg.w_base), cfg.base_gain, name="base"
         )
         if self.name is StrategyId.TS2A:
-            c.ik.add_constraint(HaltConstraint(c.kin, c.desc.ee_frame, POS, name="halt:ee"))
-            c.hold_ee(cfg.w_ee_hold, ORI)
-            self.com_task = None
+            halt = HaltConstraint(c.kin, c.desc.ee_frame, POS, name="halt:ee")
+            self.com_task: ComTask | None = None
+            tasks: tuple[Task, ...] = (self.base_task, ee_hold_task(c, cfg.w_ee_hold, ORI))
         else:
-            c.ik.add_constraint(HaltConstraint(c.kin, c.desc.ee_frame, ALL, name="halt:ee"))
-            self.com_task = c.ik.add_task(ComTask(c.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), cfg.com_gain))
+            halt = HaltConstraint(c.kin, c.desc.ee_frame, ALL, name="halt:ee")
+            self.com_task = ComTask(c.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), cfg.com_gain)
+            tasks = (self.base_task, self.com_task)
+        return Problem(stance=c.all_feet, tasks=tasks, constraints=(halt,), ee_halt=halt)
 
     @property
     def busy(self) -> bool:
         return self.stepping is not None
 
-    def update(self, hand: HandPose | None) -> None:
-        c = self.ctl
+    def update(self, hand: HandPose | None) -> StrategyUpdate:
         if hand is not None:
             self.hand = hand
         if self.stepping is not None:
-            self._update_stepping()
-            return
+            return self._update_stepping()
         if self.finishing:
-            return
+            return NO_UPDATE
         p, R = self.map.target(self.hand)
         self.base_task.set_target(p, R)
-        c.targets["base"] = (p, R)
         if self.com_task is not None:
             self.com_task.target = self.com0 + np.array([p[0] - self.base_p0[0], p[1] - self.base_p0[1], 0.0])
-            self._watch_residual()
+            return self._watch_residual()
+        return NO_UPDATE
 
-    def _watch_residual(self) -> None:
+    def _watch_residual(self) -> StrategyUpdate:
         """Eq 3.13: D = J_CoM q̇ - ẋ_CoM from the previous solve; sustained breach -> step."""
         c = self.ctl
         cfg = c.config
         D = c.com_residual
         if D is None:
-            return
+            return NO_UPDATE
         if max(abs(D[0]), abs(D[1])) > cfg.com_residual_limit:
             if self._breach_since is None:
                 self._breach_since = c.t
             elif c.t - self._breach_since >= cfg.com_residual_hold_s:
-                self._start_stepping(-D[:2])
+                return self._start_stepping(-D[:2])
         else:
             self._breach_since = None
+        return NO_UPDATE
 
-    def _start_stepping(self, direction_world: np.ndarray) -> None:
+    def _start_stepping(self, direction_world: np.ndarray) -> StrategyUpdate:
         """One static-crawl cycle toward the CoM target (the residual D points away from it)."""
         c = self.ctl
         cfg = c.config
         self._breach_since = None
         n = float(np.linalg.norm(direction_world))
         if n < 1e-9:
-            return
+            return NO_UPDATE
         crawl = StaticCrawl(
             feet=c.foot_positions(),
             nominal=c.nominal_offsets(),
@@ -155,17 +168,19 @@ class Base(Strategy):
         R = yaw_rotation(c.kin.placement(c.frames.base).rotation)[:2, :2]
         self.step_v = R.T @ (direction_world / n) * (cfg.auto_step_length / cfg.crawl.cycle_s)
         self.stepping = crawl
-        c.auto_steps += 1
-        c.begin_crawl(crawl)
+        self.steps = CrawlProblem(c, crawl)
+        return StrategyUpdate(problem=self.steps.problem, auto_step=True)
 
-    def _update_stepping(self) -> None:
+    def _update_stepping(self) -> StrategyUpdate:
         c = self.ctl
-        assert self.stepping is not None
-        c.crawl_tick(self.stepping, self.step_v, 0.0)
+        assert self.stepping is not None and self.steps is not None
+        u = self.steps.tick(self.stepping, self.step_v, 0.0)
         if self.stepping.legs_done >= 4 and self.stepping.at_leg_boundary():
-            self.stepping = None
-            # Resume tracking from where the steps left us; the base target stays where the hand says.
-            self._setup_track()
+            self.stepping = self.steps = None
+            # Resume tracking from where the steps left us; the base target stays where the
+            # hand says. (The new problem replaces the crawl's, so the crawl tick's own stance
+            # and swing changes, which it would reset, are not applied.)
+            problem = self._track_problem()
             self.com0 = c.kin.com.copy() - np.array(
                 [
                     c.kin.placement(c.frames.base).translation[0] - self.base_p0[0],
@@ -173,6 +188,8 @@ class Base(Strategy):
                     0.0,
                 ]
             )
+            return StrategyUpdate(problem=problem)
+        return u
 
 
 def _hand_velocity(c: StrategyContext, hand_map: RelativePoseMap, hand: HandPose) -> tuple[np.ndarray, float]:
@@ -190,7 +207,7 @@ def _hand_velocity(c: StrategyContext, hand_map: RelativePoseMap, hand: HandPose
 class Crawl(Strategy):
     """TS4: static crawl; body velocity from the right hand's offset; EE locked locally to the base."""
 
-    def enter(self, hand: HandPose | None) -> None:
+    def enter(self, hand: HandPose | None) -> Problem:
         c = self.ctl
         cfg = c.config
         self.crawl = StaticCrawl(
@@ -200,7 +217,7 @@ class Crawl(Strategy):
             base_yaw=c.base_yaw(),
             config=cfg.crawl,
         )
-        c.begin_crawl(self.crawl)
+        self.problem = CrawlProblem(c, self.crawl)
         self.map = RelativePoseMap(1.0, 1.0)
         assert hand is not None
         M = c.kin.placement(c.frames.base)
@@ -208,24 +225,24 @@ class Crawl(Strategy):
         self.hand = hand
         self.v_body = np.zeros(2)
         self.yaw_rate = 0.0
+        return self.problem.problem
 
     @property
     def busy(self) -> bool:
         return not self.crawl.at_leg_boundary()
 
-    def update(self, hand: HandPose | None) -> None:
+    def update(self, hand: HandPose | None) -> StrategyUpdate:
         c = self.ctl
         if hand is not None:
             self.hand = hand
         if self.finishing:
             if self.crawl.at_leg_boundary():
-                return
+                return NO_UPDATE
             v, wz = self.v_body, self.yaw_rate  # finish the step at the speed it started with
         else:
             v, wz = _hand_velocity(c, self.map, self.hand)
             self.v_body, self.yaw_rate = v, wz
-        c.crawl_tick(self.crawl, v, wz)
-        c.velocity_command = np.array([v[0], v[1], wz])
+        return self.problem.tick(self.crawl, v, wz, velocity_command=np.array([v[0], v[1], wz]))
 
 
 class GaitWalk(Strategy):
@@ -239,15 +256,12 @@ class GaitWalk(Strategy):
     """
 
     solves = False
-    command: JointCommand | None = None
     #: ticks that all four feet must be down (planned and measured) before TS4 may end
     SETTLE_TICKS = 50
 
     def enter(self, hand: HandPose | None) -> None:
         c = self.ctl
-        if c.walker is None:
-            c.walker = KinematicWalker(c.desc, WalkerConfig(dt=c.config.dt))
-        c.walker.reset(c.q)
+        c.kinematic_walker().reset(c.q)
         self.gait: Gait | str = "auto" if c.config.ts4_gait == "auto" else Gait(c.config.ts4_gait)
         self.map = RelativePoseMap(1.0, 1.0)
         assert hand is not None
@@ -263,9 +277,9 @@ class GaitWalk(Strategy):
         # measured, for SETTLE_TICKS: the next strategy locks the feet where they are.
         return self.settled < self.SETTLE_TICKS
 
-    def update(self, hand: HandPose | None) -> None:
+    def update(self, hand: HandPose | None) -> StrategyUpdate:
         c = self.ctl
-        w = c.walker
+        w = c.kinematic_walker()
         if hand is not None:
             self.hand = hand
         if self.finishing:
@@ -280,34 +294,37 @@ class GaitWalk(Strategy):
             lin, ang = w.ik_base_velocity()
             state = BaseState(w.q[:3].copy(), w.q[3:7].copy(), lin, ang)
             q_joints = c.frames.joints_of(w.q)
-        self.command = w.step(c.t, state, q_joints, VelocityCommand(float(v[0]), float(v[1]), wz, gait))
-        c.q = w.q.copy()
-        c.velocity_command = np.array([v[0], v[1], wz])
+        command = w.step(c.t, state, q_joints, VelocityCommand(float(v[0]), float(v[1]), wz, gait))
         ref = w.reference
         assert ref is not None
-        # The controller's stance follows the gait: TS0's gravity feed-forward after an
-        # e-stop mid-walk must not load a foot that is in the air.
-        c.stance = tuple(k for k, down in zip(c.all_feet, ref.c_ref, strict=True) if down)
-        if w.qp_failures > self._failures:
-            c.qp_failures += w.qp_failures - self._failures
-            c.last_error = "walker QP infeasible (holding the last set-point)"
+        failures, error = w.qp_failures - self._failures, None
+        if failures > 0:
+            error = "walker QP infeasible (holding the last set-point)"
             self._failures = w.qp_failures
         s = w.scheduler
         down = s.gait is Gait.stand and not s.in_transition and all(c.foot_in_contact(k) for k in c.all_feet)
         self.settled = self.settled + 1 if self.finishing and down else 0
-
-    def joint_command(self) -> JointCommand | None:
-        return self.command
+        return StrategyUpdate(
+            command=command,
+            q=w.q.copy(),
+            velocity_command=np.array([v[0], v[1], wz]),
+            # The controller's stance follows the gait: TS0's gravity feed-forward after an
+            # e-stop mid-walk must not load a foot that is in the air.
+            support=tuple(k for k, down in zip(c.all_feet, ref.c_ref, strict=True) if down),
+            qp_failures=failures,
+            error=error,
+        )
 
 
 class Home(Strategy):
     """TS5: every joint back to its home position (feet stay, CoM kept in the polygon)."""
 
-    def enter(self, hand: HandPose | None) -> None:
+    def enter(self, hand: HandPose | None) -> Problem:
         c = self.ctl
         cfg = c.config
-        c.reset_problem(stance=c.all_feet)
-        c.ik.add_task(PostureTask(c.kin, c.frames.home_q(), cfg.w_home, cfg.home_gain))
+        return Problem(
+            stance=c.all_feet, limb=(PostureTask(c.kin, c.frames.home_q(), cfg.w_home, cfg.home_gain),)
+        )
 
 
 S = StrategyId

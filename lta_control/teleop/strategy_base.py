@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from lta_control.teleop.problem import NO_UPDATE, Problem, StrategyUpdate
 from lta_control.teleop.strategy_context import StrategyContext
 from lta_control.teleop.strategy_id import StrategyId
-from lta_control.types import HandPose, JointCommand
+from lta_control.types import HandPose
+from lta_control.wbc.tasks import FrameTask
 
 POS = np.array([1, 1, 1, 0, 0, 0], dtype=bool)
 ORI = np.array([0, 0, 0, 1, 1, 1], dtype=bool)
@@ -32,9 +34,21 @@ LOCKS: dict[StrategyId, str] = {
 TS3_FOOT = {StrategyId.TS3A: "FR", StrategyId.TS3B: "FL", StrategyId.TS3C: "RR", StrategyId.TS3D: "RL"}
 
 
+def base_hold_task(c: StrategyContext, weight: float, mask: np.ndarray = ALL) -> FrameTask:
+    """Hold the base where it is now (``weight`` on the DoFs of ``mask``), gain ``base_gain``."""
+    return FrameTask(c.kin, c.desc.base_frame, weight * mask, c.config.base_gain, name="base_hold")
+
+
+def ee_hold_task(c: StrategyContext, weight: float, mask: np.ndarray = ALL) -> FrameTask:
+    """Hold the EE where it is now (``weight`` on the DoFs of ``mask``), gain ``ee_gain``."""
+    return FrameTask(c.kin, c.desc.ee_frame, weight * mask, c.config.ee_gain, name="ee_hold")
+
+
 class Strategy:
-    """One Table 3.1 strategy: sets the WBC's tasks and constraints on entry (``enter``),
-    moves their targets each tick (``update``), and may need ticks to finish (``busy``)."""
+    """One Table 3.1 strategy: returns its IK problem on entry (``enter``; None keeps the
+    current one), moves its targets each tick (``update``, which returns what the controller
+    must apply), and may need ticks to finish (``busy``). It reads the controller only
+    through :class:`StrategyContext` and changes it only through what it returns."""
 
     name: StrategyId = StrategyId.TS0
     #: solve the QP this tick? TS0 sends no reference: the IK state is frozen.
@@ -45,21 +59,17 @@ class Strategy:
         self.name = StrategyId(name)
         self.finishing = False
 
-    def enter(self, hand: HandPose | None) -> None:
-        pass
+    def enter(self, hand: HandPose | None) -> Problem | None:
+        return None
 
-    def update(self, hand: HandPose | None) -> None:
-        pass
+    def update(self, hand: HandPose | None) -> StrategyUpdate:
+        return NO_UPDATE
 
     @property
     def busy(self) -> bool:
         return False
 
-    def finish(self) -> None:
+    def finish(self) -> StrategyUpdate:
         """Called instead of update() once a switch is requested, until busy is False."""
         self.finishing = True
-        self.update(None)
-
-    def joint_command(self) -> JointCommand | None:
-        """A command computed by the strategy itself (None: the controller's QP solve)."""
-        return None
+        return self.update(None)

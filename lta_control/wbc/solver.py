@@ -15,6 +15,7 @@ by moving targets from Python cost ~200 µs/tick. See bench/wbc_tick.py.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TypeVar
 
 import daqp
 import numpy as np
@@ -25,6 +26,8 @@ from lta_control.wbc.kinematics import KinematicModel
 from lta_control.wbc.tasks import Task
 
 _INF = 1e30
+T = TypeVar("T", bound=Task)
+K = TypeVar("K", bound=Constraint)
 
 
 @dataclass(frozen=True)
@@ -65,8 +68,8 @@ class WholeBodyIK:
         self.limits = limits
         self.dt = float(dt)
         self.tikhonov = float(tikhonov)
-        self.tasks: dict[str, Task] = {}
-        self.constraints: dict[str, Constraint] = {}
+        self.tasks: list[Task] = []
+        self.constraints: list[Constraint] = []
         nv = kin.nv
         self._eps_I = self.tikhonov * np.eye(nv)
         self._lb = np.full(nv, -_INF)
@@ -91,19 +94,41 @@ class WholeBodyIK:
         self._locked_any = False
 
     # -- composition --------------------------------------------------------
-    def add_task(self, task: Task) -> Task:
-        self.tasks[task.name] = task
+    # Tasks and constraints are held by the objects themselves (typed handles: the caller
+    # keeps what ``add_*`` returns), in insertion order: the order stacks the QP's rows.
+    def add_task(self, task: T) -> T:
+        """Add ``task`` (once; adding it again is a no-op) and return it."""
+        if not any(t is task for t in self.tasks):
+            self.tasks.append(task)
         return task
 
-    def remove_task(self, name: str) -> None:
-        self.tasks.pop(name, None)
+    def remove_task(self, task: Task) -> None:
+        """Remove ``task`` if present."""
+        self.tasks[:] = [t for t in self.tasks if t is not task]
 
-    def add_constraint(self, c: Constraint) -> Constraint:
-        self.constraints[c.name] = c
+    def has_task(self, task: Task | None) -> bool:
+        return task is not None and any(t is task for t in self.tasks)
+
+    def add_constraint(self, c: K) -> K:
+        """Add ``c`` (once) and return it."""
+        if not any(k is c for k in self.constraints):
+            self.constraints.append(c)
         return c
 
-    def remove_constraint(self, name: str) -> None:
-        self.constraints.pop(name, None)
+    def replace_constraint(self, old: Constraint | None, new: K) -> K:
+        """Put ``new`` where ``old`` is (its rows keep their place); append it if ``old`` is absent."""
+        for i, k in enumerate(self.constraints):
+            if k is old:
+                self.constraints[i] = new
+                return new
+        return self.add_constraint(new)
+
+    def remove_constraint(self, c: Constraint) -> None:
+        """Remove ``c`` if present."""
+        self.constraints[:] = [k for k in self.constraints if k is not c]
+
+    def has_constraint(self, c: Constraint | None) -> bool:
+        return c is not None and any(k is c for k in self.constraints)
 
     def clear(self) -> None:
         """Remove every task and constraint and unlock all DoFs."""
@@ -140,7 +165,7 @@ class WholeBodyIK:
         # Row tasks are stacked and multiplied once (one AᵀA beats one small product per
         # task by ~30 µs); structured (diagonal) tasks add to H directly.
         As, bs = [], []
-        for t in self.tasks.values():
+        for t in self.tasks:
             if t.structured:
                 t.accumulate(kin, H, f)
             else:
@@ -157,7 +182,7 @@ class WholeBodyIK:
         if self._locked_any:
             self._lb[self._locked] = 0.0
             self._ub[self._locked] = 0.0
-        crow = [c.rows(kin, self.dt) for c in self.constraints.values()]
+        crow = [c.rows(kin, self.dt) for c in self.constraints]
         if crow:
             C = np.concatenate([r[0] for r in crow])
             bl = np.concatenate([self._lb] + [r[1] for r in crow])
@@ -165,8 +190,7 @@ class WholeBodyIK:
             # Row counts per constraint, negative for equalities: the structure changes
             # only when strategies add or remove constraints, so its sense vector is cached.
             key = tuple(
-                -len(r[1]) if c.equality else len(r[1])
-                for c, r in zip(self.constraints.values(), crow, strict=True)
+                -len(r[1]) if c.equality else len(r[1]) for c, r in zip(self.constraints, crow, strict=True)
             )
             sense = self._sense_cache.get(key)
             if sense is None:
@@ -191,9 +215,9 @@ class WholeBodyIK:
         """
         x, _, exitflag, _ = daqp.solve(qp.H, qp.f, qp.C, qp.upper, qp.lower, qp.sense)
         self.last_exitflag = int(exitflag)
-        InfeasibleQPError.check(np.asarray(x), exitflag, list(self.constraints))
+        InfeasibleQPError.check(np.asarray(x), exitflag, [c.name for c in self.constraints])
         self.last_dq = np.asarray(x)
-        for c in self.constraints.values():
+        for c in self.constraints:
             c.advance(self.kin, self.last_dq, self.dt)
         return self.last_dq
 

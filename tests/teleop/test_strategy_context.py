@@ -7,7 +7,7 @@ import ast
 import inspect
 from pathlib import Path
 
-from lta_control.teleop import single_foot, strategies, strategy_base
+from lta_control.teleop import crawl_problem, single_foot, strategies, strategy_base
 from lta_control.teleop.controller import TeleopController
 from lta_control.teleop.strategy_context import StrategyContext
 from robots import registry
@@ -15,7 +15,11 @@ from robots import registry
 
 def _members() -> set[str]:
     names = set(StrategyContext.__annotations__)
-    names |= {n for n, v in vars(StrategyContext).items() if inspect.isfunction(v) and not n.startswith("_")}
+    names |= {
+        n
+        for n, v in vars(StrategyContext).items()
+        if (inspect.isfunction(v) or isinstance(v, property)) and not n.startswith("_")
+    }
     return names
 
 
@@ -31,7 +35,7 @@ def test_strategies_touch_the_controller_only_through_the_context():
     used: set[str] = set()
     nodes = [
         n
-        for m in (strategies, single_foot, strategy_base)
+        for m in (strategies, single_foot, strategy_base, crawl_problem)
         for n in ast.walk(ast.parse(Path(m.__file__).read_text()))
     ]
     for node in nodes:

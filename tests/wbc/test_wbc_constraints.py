@@ -151,7 +151,7 @@ def test_com_polygon_stops_com_at_shrunk_boundary(kin, frames, desc, stance, pus
         com.target[:2] = shift_target(kin.com[:2], verts, margin + 0.01)
         for _ in range(600):
             q, _ = step(ik, kin, q)
-        ik.remove_task(com.name)
+        ik.remove_task(com)
     assert signed_margin(kin.com[:2], verts) >= margin
     ik.add_constraint(ComPolygonConstraint(verts, margin=margin))
     ik.add_task(JointTask(kin, 0.1, 0.0, None))
