@@ -333,3 +333,22 @@ def test_direct_ts1a_moves_only_arm_joints(desc, model):
     assert np.abs(q[others] - q0[others]).max() < 1e-12  # legs
     assert np.abs(q[arm_iq] - q0[arm_iq]).max() > 0.01
     assert np.allclose(drv.fk(desc.ee_frame).translation - p0, [0.05, 0.0, 0.03], atol=2e-3)
+
+
+def test_strategies_hand_their_problem_to_the_controller(desc, model):
+    """TS1a returns its problem (base hold + EE task on top of the joint task and the four
+    halted feet); the direct baseline installs only the commanded limb's task."""
+    wbc = Driver(TeleopController(desc), model)
+    enter(wbc, "TS1a")
+    ik, prob = wbc.ctl.ik, wbc.ctl.problem
+    frames_of = {getattr(t, "frame", None) for t in ik.tasks}
+    assert {desc.ee_frame, desc.base_frame} <= frames_of
+    assert sorted(prob.halts) == sorted(FOOT_ORDER) and prob.polygon is not None
+    assert all(ik.has_constraint(h) for h in prob.halts.values())
+    assert wbc.ctl.ee_target is not None and not prob.ee_halted
+    direct = Driver(DirectController(desc), model)
+    enter(direct, "TS1a")
+    assert [getattr(t, "frame", None) for t in direct.ctl.ik.tasks] == [desc.ee_frame]
+    assert direct.ctl.ik.constraints == []
+    enter(wbc, "TS2a")
+    assert wbc.ctl.problem.ee_halted and wbc.ctl.ee_target is None

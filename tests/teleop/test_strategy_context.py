@@ -33,6 +33,7 @@ def test_strategies_touch_the_controller_only_through_the_context():
     """Every attribute read or written on a controller-typed name in the strategy modules (``ctl``,
     ``c``, ``self.ctl``) is a member of StrategyContext."""
     used: set[str] = set()
+    written: set[str] = set()
     nodes = [
         n
         for m in (strategies, single_foot, strategy_base, crawl_problem)
@@ -46,5 +47,17 @@ def test_strategies_touch_the_controller_only_through_the_context():
             isinstance(v, ast.Attribute) and v.attr == "ctl" and isinstance(v.value, ast.Name)
         ):
             used.add(node.attr)
+            if not isinstance(node.ctx, ast.Load):
+                written.add(node.attr)
     assert used, "found no controller accesses: the check would pass vacuously"
     assert sorted(used - _members()) == []
+    # Strategies change the controller only through what they return (Problem, StrategyUpdate).
+    assert sorted(written) == []
+
+
+def test_the_ast_check_sees_a_write_through_the_context():
+    """The write check above is not vacuous: an assignment through ``c`` has a Store context."""
+    node = ast.parse("c.q = 1").body[0]
+    assert isinstance(node, ast.Assign)
+    target = node.targets[0]
+    assert isinstance(target, ast.Attribute) and isinstance(target.ctx, ast.Store)
