@@ -20,6 +20,32 @@ RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
 SAMPLE_CLIP = RECORDINGS / "sample_all_strategies.bvh"
 
 
+def _add_rerun(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--rerun",
+        action="append",
+        metavar="spawn|serve[=PORT]|connect=URL|save=PATH.rrd",
+        help="stream telemetry to Rerun (repeatable; app/sinks/rerun_target.py)",
+    )
+
+
+def _rerun_targets(args: argparse.Namespace, command: str):
+    """The parsed ``--rerun`` values; SIGTERM then exits through ``finally`` blocks (so a
+    recording is closed with its footer), as SIGINT does."""
+    import signal
+
+    from app.sinks.rerun_target import RerunTargetError, parse_targets
+
+    try:
+        targets = parse_targets(args.rerun)
+    except RerunTargetError as exc:
+        print(f"lta-console {command}: {exc}", file=sys.stderr)
+        raise SystemExit(2) from exc
+    if targets:
+        signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    return targets
+
+
 def _replay_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("replay", help="replay a BVH clip headless through the controller and MuJoCo")
     p.add_argument("clip", type=Path, help="BVH file (Perception Neuron / Axis Studio or any BVH with hips)")
@@ -40,6 +66,7 @@ def _replay_parser(sub: argparse._SubParsersAction) -> None:
         default="wbc",
         help="wbc: thesis IK-WBC; direct: EE-only IK baseline (thesis Fig. 3.5)",
     )
+    _add_rerun(p)
 
 
 def _print_summary(report: dict) -> None:
@@ -76,6 +103,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     if not args.clip.is_file():
         print(f"lta-console replay: {args.clip}: no such file", file=sys.stderr)
         return 2
+    rerun = _rerun_targets(args, "replay")
     try:
         report = run_replay(
             ReplayConfig(
@@ -86,6 +114,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
                 mirror=args.mirror,
                 trace=args.trace,
                 duration_s=args.duration,
+                rerun=rerun,
             )
         )
     except (ReplayError, BvhError, KeyError) as exc:
@@ -121,6 +150,7 @@ def _walk_parser(sub: argparse._SubParsersAction) -> None:
         help="what the controller sees: the state estimator (default) or the simulator's state",
     )
     p.add_argument("--report", type=Path, help="write the report JSON here")
+    _add_rerun(p)
 
 
 def cmd_walk(args: argparse.Namespace) -> int:
@@ -137,6 +167,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         seed=args.seed,
         method=args.method,
         state_source=args.state_source,
+        rerun=_rerun_targets(args, "walk"),
     )
     try:
         check(cfg)
@@ -181,6 +212,8 @@ def _load_serve_config(args: argparse.Namespace):
             if k not in tknown:
                 raise ValueError(f"{args.config}: unknown key teleop.{k!r}")
         cfg = dataclasses.replace(cfg, **data, teleop=dataclasses.replace(TeleopConfig(), **teleop))
+    if args.rerun:
+        cfg.rerun = tuple(args.rerun)
     for name in ("robot", "backend", "mocap", "mocap_template", "host", "port", "status_port", "duration_s"):
         v = getattr(args, name)
         if v is not None:
@@ -203,6 +236,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"lta-console serve: {exc}", file=sys.stderr)
         return 2
+    _rerun_targets(args, "serve")  # checked here; the control process opens the stream
     token = args.token
     if cfg.host not in ("127.0.0.1", "localhost", "::1"):
         if token is None:
@@ -297,6 +331,7 @@ def main(argv: list[str] | None = None) -> int:
     s.add_argument(
         "--token", default=None, help="browsers must enter it to command (generated for remote hosts)"
     )
+    _add_rerun(s)
     args = parser.parse_args(argv)
     handler = {"replay": cmd_replay, "robots": cmd_robots, "serve": cmd_serve, "walk": cmd_walk}[args.command]
     return handler(args)

@@ -19,6 +19,7 @@ from app.loop.clocks import SimClock
 from app.loop.runner import ControlLoop, TickRecord
 from app.metrics import TickInfo
 from app.metrics_worker import InlineMetrics, MetricsProcess, MetricsSetup
+from app.sinks.rerun_target import RerunTarget
 from lta_control.errors import LtaError
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.controller import TeleopController
@@ -48,6 +49,7 @@ class ReplayConfig:
     clip ends (the robot holds in TS0). duration_s: stop early (None = clip + tail).
     metrics_process: compute the report metrics in a worker process beside the loop
     (see app.metrics_worker); False computes them in this process.
+    rerun: stream telemetry to these Rerun targets (closed on every exit path).
     """
 
     clip: Path
@@ -60,6 +62,8 @@ class ReplayConfig:
     duration_s: float | None = None
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
     metrics_process: bool = True
+    #: Rerun telemetry destinations (``--rerun``; app.sinks.rerun_target), none: off.
+    rerun: tuple[RerunTarget, ...] = ()
 
 
 def _strategies(transitions: list[tuple[str, float]], t_end: float) -> list[dict]:
@@ -160,6 +164,14 @@ def run_replay(
     sinks: list = [_MetricsSink(metrics, ctl, dt)]
     if observer is not None:
         sinks.append(_ObserverSink(observer, ctl, sim, dt))
+    telemetry = None
+    if cfg.rerun:
+        from app.sinks.rerun_sink import RerunSink
+
+        telemetry = RerunSink(cfg.rerun, sim, dt)
+        for line in telemetry.lines:
+            print(line, flush=True)
+        sinks.append(telemetry)
     clock = SimClock(dt, n_ticks)
     try:
         ControlLoop(sim, ctl, source, clock, sinks).run()
@@ -169,6 +181,9 @@ def run_replay(
         if isinstance(metrics, MetricsProcess):
             metrics.close()
         raise
+    finally:
+        if telemetry is not None:
+            telemetry.close()
     valid = source.valid
     report = {
         "robot": desc.name,

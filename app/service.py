@@ -87,6 +87,8 @@ class ServeConfig:
     #: Stop by itself after this many ticks (None: no limit). For tests and benchmarks that
     #: need a fixed amount of work whatever the host's speed.
     max_ticks: int | None = None
+    #: ``--rerun`` values (app.sinks.rerun_target): telemetry from the loop's process.
+    rerun: tuple[str, ...] = ()
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
 
 
@@ -261,13 +263,33 @@ class ControlService:
             self._published_tick = self.clock.ticks
         return False
 
+    def _open_telemetry(self):
+        """The Rerun sink for ``cfg.rerun`` (None without targets)."""
+        if not self.cfg.rerun:
+            return None
+        from app.sinks.rerun_sink import RerunSink
+        from app.sinks.rerun_target import RerunTargetError, parse_targets
+
+        try:
+            targets = parse_targets(self.cfg.rerun)
+        except RerunTargetError as exc:
+            raise ServiceError(str(exc)) from exc
+        sink = RerunSink(targets, self.backend, self.clock.period_s)
+        for line in sink.lines:
+            print(line, flush=True)
+        return sink
+
     def _run(self) -> None:
         self._published_tick = 0
-        loop = ControlLoop(self.backend, self, self._source, self.clock, (self,))
+        telemetry = self._open_telemetry()
+        sinks = (self,) if telemetry is None else (self, telemetry)
+        loop = ControlLoop(self.backend, self, self._source, self.clock, sinks)
         try:
             loop.run()
             self._publish(self.backend.read())
         finally:
+            if telemetry is not None:
+                telemetry.close()
             self.backend.close()
 
     def _publish(self, m_state: MeasuredState) -> None:

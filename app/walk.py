@@ -58,8 +58,21 @@ def run_walk(cfg: WalkConfig, profile: VelocityProfile) -> dict:
     rec = WalkRecorder(model, walker.frames.iq, walker.frames.iv, metrics, walker.nominal_height, dt)
     ctl = EstimatedWalker(walker, est, SensorNoise(rng, cfg), cfg.state_source == "estimator", fixed)
     clock = SimClock(dt, round(cfg.duration_s / dt))
-    ControlLoop(sim, ctl, profile.at, clock, [_WalkSink(ctl, rec)]).run()
-    wall = clock.stop_timer()
+    sinks: list = [_WalkSink(ctl, rec)]
+    telemetry = None
+    if cfg.rerun:
+        from app.sinks.rerun_sink import RerunSink
+
+        telemetry = RerunSink(cfg.rerun, sim, dt, extras=_walk_extras(walker), extra_groups=WALK_EXTRAS)
+        for line in telemetry.lines:
+            print(line, flush=True)
+        sinks.append(telemetry)
+    try:
+        ControlLoop(sim, ctl, profile.at, clock, sinks).run()
+        wall = clock.stop_timer()
+    finally:
+        if telemetry is not None:
+            telemetry.close()
     sched = walker.scheduler
     records = [*sched.transitions, *([sched.open_transition] if sched.in_transition else [])]
     transitions = [
@@ -89,6 +102,35 @@ def run_walk(cfg: WalkConfig, profile: VelocityProfile) -> dict:
         walker.qp_failures,
         wall,
     )
+
+
+#: The walk's extra telemetry (app.sinks.rerun_sink): commanded and measured base velocity
+#: (m/s, rad/s), leg phases, the scheduler's β_L / β_G (§5.2.2), Froude number and blend.
+WALK_EXTRAS = (
+    ("command_vx_vy_wz", 3),
+    ("base_velocity_xy", 2),
+    ("phase", 4),
+    ("beta_L", 16),
+    ("beta_G", 10),
+    ("froude_blend", 2),
+)
+
+
+def _walk_extras(walker: KinematicWalker):
+    out = np.full(sum(k for _, k in WALK_EXTRAS), np.nan)
+
+    def extras(r: TickRecord) -> np.ndarray:
+        c, v, ref = r.command, r.after.base_lin_vel, walker.reference
+        out[0:3] = (c.vx, c.vy, c.wz)
+        out[3:5] = v[:2]
+        if ref is not None:
+            out[5:9] = ref.phase
+            out[9:25] = ref.beta_L
+            out[25:35] = ref.beta_G
+            out[35:37] = (ref.froude, ref.blend)
+        return out
+
+    return extras
 
 
 class EstimatedWalker:

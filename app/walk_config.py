@@ -37,6 +37,7 @@ class WalkConfig:
     acc_noise: float = 0.02  # m/s²
     encoder_noise: float = 1e-4  # rad
     walker: WalkerConfig = field(default_factory=WalkerConfig)
+    rerun: tuple = ()  # app.sinks.rerun_target.RerunTarget values (``--rerun``); none: off
 
 
 def seeded_start(desc, frames, rng: np.random.Generator) -> tuple[np.ndarray, MujocoSim, float]:

@@ -1,0 +1,93 @@
+"""Rerun telemetry (issue 15): a saved recording passes ``rerun rrd verify`` (the CLI that
+ships with rerun-sdk) and holds the expected entities, also after a SIGTERM mid-run."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from serve_helpers import wait_until
+
+from app.replay import ReplayConfig, run_replay
+from app.sinks import rerun_scene as scene
+from app.sinks.rerun_target import RerunTarget, RerunTargetError, parse_target
+
+REPO = Path(__file__).resolve().parents[3]
+CLIP = REPO / "recordings" / "sample_all_strategies.bvh"
+RERUN = Path(sys.executable).parent / "rerun"
+
+
+def _verify(path: Path) -> None:
+    out = subprocess.run([str(RERUN), "rrd", "verify", str(path)], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+
+
+def _entities(path: Path) -> dict[str, int]:
+    """Entity path -> rows in the recording, from ``rerun rrd print``."""
+    out = subprocess.run([str(RERUN), "rrd", "print", str(path)], capture_output=True, text=True, check=True)
+    rows: dict[str, int] = {}
+    for line in out.stdout.splitlines():
+        if line.startswith("Chunk(") and " - /" in line:
+            n = int(line.split(" with ")[1].split(" rows")[0])
+            ent = line.split(" - /")[1].split(" - ")[0]
+            rows[ent] = rows.get(ent, 0) + n
+    return rows
+
+
+def test_targets_parse_and_bad_ones_are_named() -> None:
+    assert parse_target("spawn") == RerunTarget("spawn")
+    assert parse_target("serve=9999").port == 9999
+    assert parse_target("connect=rerun+http://127.0.0.1:9876/proxy").url.endswith("/proxy")
+    assert parse_target("save=out/x.rrd").path == Path("out/x.rrd")
+    for bad in ("save=x.txt", "serve=abc", "connect", "record"):
+        with pytest.raises(RerunTargetError, match=bad.split("=")[0]):
+            parse_target(bad)
+
+
+def test_saved_replay_recording_verifies_and_holds_the_telemetry(tmp_path: Path) -> None:
+    rrd = tmp_path / "replay.rrd"
+    seconds = 2.0
+    run_replay(
+        ReplayConfig(
+            clip=CLIP, duration_s=seconds, metrics_process=False, rerun=(RerunTarget("save", path=rrd),)
+        )
+    )
+    _verify(rrd)
+    rows = _entities(rrd)
+    ticks = round(seconds / 0.002)
+    for ent in ("plots/timing/tick_us", "plots/timing/qp_us", "plots/errors/ee_mm", "plots/teleop/strategy"):
+        assert rows.get(ent) == ticks, (ent, rows.get(ent))  # every tick, none dropped
+    for ent in (scene.EE_TARGET, scene.EE_MEASURED, scene.COM, scene.FEET, scene.SUPPORT):
+        assert rows.get(ent) == ticks, ent
+    assert rows.get("plots/teleop/codes") == ticks and rows.get("plots/foot_force") == ticks
+    assert rows.get(scene.STRATEGY_LOG, 0) >= 1  # at least the first strategy
+    # the model once (static shapes) and the bodies moved every 10th tick
+    assert rows.get(f"{scene.ROBOT}/trunk/box", 0) >= 1
+    assert rows.get(f"{scene.ROBOT}/trunk") == ticks // 10
+
+
+def test_sigterm_mid_replay_still_closes_the_recording(tmp_path: Path) -> None:
+    rrd = tmp_path / "killed.rrd"
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "replay", str(CLIP), "--rerun", f"save={rrd}"],
+        cwd=REPO,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    try:
+        # the model is logged before the first tick; wait for ticks to follow it
+        wait_until(lambda: rrd.exists() and rrd.stat().st_size > 300_000, "the recording to grow")
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 143, err
+    _verify(rrd)
+    assert _entities(rrd).get("plots/timing/tick_us", 0) > 0
