@@ -18,6 +18,8 @@ the same name, and with ``discardvisual="true"``. Then:
   ``<FOOT>_site`` at the sphere centre (= the foot frame; in the sphere's body,
   as touch sensors only see their own body's geoms; site radius 1.2 x the foot
   radius so it contains the sole contact points) and touch sensor ``<FOOT>_touch``;
+* cameras (``MjcfCamera``, for datasets and telemetry): ``front`` tracks the base from
+  2 m ahead, ``wrist`` is fixed to the end-effector frame looking along its x axis;
 * keyframe ``home``.
 """
 
@@ -60,6 +62,35 @@ class MjcfFoot:
     radius: float
 
 
+@dataclass(frozen=True)
+class MjcfCamera:
+    """A camera in ``body`` at ``pos`` (body frame, m) whose image x / y axes are ``xaxis``
+    / ``yaxis`` (body frame; it looks along -(x × y)). track: keep the offset and
+    orientation fixed in the world (follows the body's position only)."""
+
+    name: str
+    body: str
+    pos: tuple[float, float, float]
+    xaxis: tuple[float, float, float]
+    yaxis: tuple[float, float, float]
+    fovy_deg: float = 60.0
+    track: bool = False
+
+
+def _add_camera(spec: mujoco.MjSpec, cam: MjcfCamera) -> None:
+    x, y = np.array(cam.xaxis, float), np.array(cam.yaxis, float)
+    x /= np.linalg.norm(x)
+    y -= x * (x @ y)
+    y /= np.linalg.norm(y)
+    R = np.column_stack([x, y, np.cross(x, y)])
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, R.ravel())
+    mode = mujoco.mjtCamLight.mjCAMLIGHT_TRACK if cam.track else mujoco.mjtCamLight.mjCAMLIGHT_FIXED
+    _body(spec, cam.body).add_camera(
+        name=cam.name, pos=list(cam.pos), quat=quat.tolist(), fovy=cam.fovy_deg, mode=mode
+    )
+
+
 def _body(spec: mujoco.MjSpec, name: str) -> mujoco.MjsBody:
     body = spec.body(name)
     if body is None:
@@ -77,6 +108,7 @@ def build_mjcf(
     imu_pos: Sequence[float],
     home_joint_q: Mapping[str, float],
     home_base_height: float,
+    cameras: Sequence[MjcfCamera] = (),
 ) -> str:
     """MJCF text for ``urdf_xml`` (see module docstring)."""
     ext = '<mujoco><compiler discardvisual="true" fusestatic="false" balanceinertia="false"/></mujoco>'
@@ -152,6 +184,9 @@ def build_mjcf(
             objtype=site,
             objname=f"{foot.key}_site",
         )
+
+    for cam in cameras:
+        _add_camera(spec, cam)
 
     model = spec.compile()
     qpos = model.qpos0.copy()

@@ -9,6 +9,7 @@ kinematics and generates the MJCF (:mod:`robots.mjcf_tools`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -17,7 +18,7 @@ import pinocchio as pin
 
 from robots.description import FOOT_ORDER, JointSpec, RobotDescription
 from robots.errors import RobotDataError
-from robots.mjcf_tools import MjcfFoot, MjcfJoint, build_mjcf
+from robots.mjcf_tools import MjcfCamera, MjcfFoot, MjcfJoint, build_mjcf
 from robots.package_data import model_file
 from robots.urdf_tools import Urdf
 
@@ -179,6 +180,24 @@ def home_base_height(
     return float(-min(z) + radius - HOME_PRELOAD_M)
 
 
+#: Wrist camera pitch below the end-effector's x axis, rad; front camera pitch below level.
+_WRIST_PITCH, _FRONT_PITCH = math.radians(20.0), math.radians(12.0)
+
+
+def dataset_cameras(recipe: RobotRecipe) -> tuple[MjcfCamera, ...]:
+    """``front``: 2 m ahead of the base, 0.5 m up, looking back at the robot (tracking the
+    base); ``wrist``: 12 cm behind and 6 cm above the tool centre point, looking along the
+    end-effector's x axis, pitched down 20° (so the gripper is in view)."""
+    sf, cf = math.sin(_FRONT_PITCH), math.cos(_FRONT_PITCH)
+    sw, cw = math.sin(_WRIST_PITCH), math.cos(_WRIST_PITCH)
+    return (
+        MjcfCamera("front", recipe.base_frame, (2.0, 0.0, 0.5), (0.0, 1.0, 0.0), (-sf, 0.0, cf), track=True),
+        MjcfCamera(
+            "wrist", recipe.ee.name, (-0.12, 0.0, 0.06), (0.0, -1.0, 0.0), (sw, 0.0, cw), fovy_deg=75.0
+        ),
+    )
+
+
 def build(recipe: RobotRecipe) -> RobotDescription:
     urdf, foot_frames, centres, radius = process_urdf(recipe)
     specs = joint_specs(recipe, urdf)
@@ -198,6 +217,7 @@ def build(recipe: RobotRecipe) -> RobotDescription:
         imu_pos=imu_pos,
         home_joint_q=home,
         home_base_height=height,
+        cameras=dataset_cameras(recipe),
     )
     return RobotDescription(
         name=recipe.name,

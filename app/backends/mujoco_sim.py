@@ -42,6 +42,7 @@ _SHAPES = {
     mujoco.mjtGeom.mjGEOM_CYLINDER: "cylinder",
     mujoco.mjtGeom.mjGEOM_ELLIPSOID: "ellipsoid",
 }
+_OFF = (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION, mujoco.mjtRndFlag.mjRND_SKYBOX)
 _SIZE_DIMS = {"box": 3, "sphere": 1, "capsule": 2, "cylinder": 2, "ellipsoid": 3}
 
 
@@ -230,6 +231,11 @@ class MujocoSim:
         if renderer is None or (renderer.width, renderer.height) != (width, height):
             renderer = self._renderer = mujoco.Renderer(self.model, height, width)
         renderer.update_scene(self.data, camera=-1 if camera == "free" else camera)
+        # No shadows, reflections or skybox: 5-10x faster under software OpenGL (measured
+        # here at 256 x 192: 110-280 ms a frame with them, 13-34 ms without).
+        flags = renderer.scene.flags
+        for f in _OFF:
+            flags[f] = False
         return renderer.render()
 
     # -- simulation-only ---------------------------------------------------------------------

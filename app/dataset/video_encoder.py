@@ -1,0 +1,144 @@
+"""Camera frames to mp4 with PyAV, in a process of its own (never in the control loop).
+
+The loop hands each rendered frame to :class:`VideoEncoder.frame`, which only queues it; a
+feeder thread pickles it down a pipe to the encoder process, which encodes (H.264,
+yuv420p, a key frame every 2 frames as LeRobot does, for exact seeks) and muxes it. At
+the episode's end :meth:`VideoEncoder.finish` waits until every stream is flushed,
+closed, fsynced and renamed into place, and returns each stream's frame count and
+per-channel pixel statistics (from every 5th frame, every 4th pixel each way).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import queue
+import threading
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+
+from app.dataset.layout import DatasetError, commit, partial_path
+
+CODEC, PIX_FMT = "libx264", "yuv420p"
+#: Encoder options: a key frame every 2 frames (LeRobot's ``g=2``: a seek decodes at most
+#: one frame more), constant quality.
+OPTIONS = {"g": "2", "crf": "23", "preset": "veryfast"}
+STAT_EVERY, STAT_STRIDE = 5, 4
+
+
+def _encode(conn, fps: int, width: int, height: int) -> None:
+    import av
+
+    from app.dataset.stats import image_stats
+
+    streams: dict[str, tuple] = {}
+    try:
+        while True:
+            msg = conn.recv()
+            kind = msg[0]
+            if kind == "open":
+                for key, final in msg[1].items():
+                    final = Path(final)
+                    final.parent.mkdir(parents=True, exist_ok=True)
+                    tmp = partial_path(final)
+                    out = av.open(str(tmp), "w")
+                    st = out.add_stream(CODEC, rate=fps, options=OPTIONS)
+                    st.width, st.height, st.pix_fmt = width, height, PIX_FMT
+                    st.time_base = Fraction(1, fps)
+                    st.codec_context.thread_count = 1
+                    streams[key] = (out, st, tmp, final, [0], [])
+            elif kind == "frame":
+                _, key, img = msg
+                out, st, _, _, n, samples = streams[key]
+                frame = av.VideoFrame.from_ndarray(img, format="rgb24")
+                frame.pts = n[0]
+                for pkt in st.encode(frame):
+                    out.mux(pkt)
+                if n[0] % STAT_EVERY == 0:
+                    samples.append(img[::STAT_STRIDE, ::STAT_STRIDE])
+                n[0] += 1
+            elif kind == "finish":
+                result = {}
+                for key, (out, st, tmp, final, n, samples) in streams.items():
+                    for pkt in st.encode():
+                        out.mux(pkt)
+                    out.close()
+                    commit(tmp, final)
+                    result[key] = (n[0], image_stats(np.stack(samples)) if samples else None)
+                streams.clear()
+                conn.send(("done", result))
+            elif kind == "discard":
+                for out, _, tmp, _, _, _ in streams.values():
+                    out.close()
+                    tmp.unlink(missing_ok=True)
+                streams.clear()
+                conn.send(("discarded", None))
+            elif kind == "stop":
+                return
+    except (EOFError, OSError):
+        return
+    except Exception as exc:  # reported to the parent, which raises DatasetError
+        conn.send(("error", f"{type(exc).__name__}: {exc}"))
+
+
+class VideoEncoder:
+    """Parent-side handle of the encoder process (see module docstring)."""
+
+    def __init__(self, fps: int, width: int, height: int) -> None:
+        ctx = mp.get_context("spawn")
+        self._conn, child = ctx.Pipe(duplex=True)
+        self._proc = ctx.Process(target=_encode, args=(child, fps, width, height), name="lta-video", daemon=True)
+        self._proc.start()
+        child.close()
+        self._q: queue.SimpleQueue = queue.SimpleQueue()
+        self._feeder = threading.Thread(target=self._feed, name="video-feeder", daemon=True)
+        self._feeder.start()
+
+    def _feed(self) -> None:
+        while True:
+            msg = self._q.get()
+            if msg is None:
+                return
+            try:
+                self._conn.send(msg)
+            except (BrokenPipeError, OSError):
+                return
+
+    def open(self, files: dict[str, Path]) -> None:
+        """Start one stream per camera key, written to ``files[key]`` (via a partial name)."""
+        self._q.put(("open", {k: str(v) for k, v in files.items()}))
+
+    def frame(self, key: str, img: np.ndarray) -> None:
+        """Queue an RGB (H, W, 3) uint8 frame (the array must not be written afterwards)."""
+        self._q.put(("frame", key, img))
+
+    def _reply(self, timeout: float) -> tuple[str, object]:
+        try:
+            if not self._conn.poll(timeout):
+                raise DatasetError("the video encoder process did not answer")
+            kind, payload = self._conn.recv()
+        except (EOFError, OSError) as exc:
+            raise DatasetError(f"the video encoder process ended ({exc})") from exc
+        if kind == "error":
+            raise DatasetError(f"video encoder: {payload}")
+        return kind, payload
+
+    def finish(self, timeout: float = 600.0) -> dict[str, tuple[int, dict | None]]:
+        """Close every stream durably; per key (frames written, pixel stats)."""
+        self._q.put(("finish",))
+        _, result = self._reply(timeout)
+        return result  # type: ignore[return-value]
+
+    def discard(self, timeout: float = 60.0) -> None:
+        self._q.put(("discard",))
+        self._reply(timeout)
+
+    def close(self) -> None:
+        self._q.put(("stop",))
+        self._q.put(None)
+        self._feeder.join(5.0)
+        self._proc.join(5.0)
+        if self._proc.is_alive():
+            self._proc.kill()
+            self._proc.join(1.0)
