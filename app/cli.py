@@ -4,6 +4,8 @@ Subcommands:
     replay FILE.bvh   drive the simulated robot from a recorded clip, headless, print/write a report
     robots            list the robots in the registry
     walk              walk the simulated robot headless (gait scheduler, estimator, metrics)
+    record            record teleoperated episodes into a LeRobot v3.0 dataset, headless
+    dataset           check a dataset, or replay an episode's actions (app/dataset/commands.py)
     serve             start the operator console: MuJoCo in real time, browser UI, prints the URL
 """
 
@@ -332,7 +334,14 @@ def main(argv: list[str] | None = None) -> int:
         "--token", default=None, help="browsers must enter it to command (generated for remote hosts)"
     )
     _add_rerun(s)
+    from app.dataset import commands as dataset_commands
+
+    dataset_commands.add_parsers(sub, _add_rerun)
     args = parser.parse_args(argv)
+    if args.command == "record":
+        return dataset_commands.cmd_record(args, _rerun_targets(args, "record"))
+    if args.command == "dataset":
+        return dataset_commands.cmd_dataset(args)
     handler = {"replay": cmd_replay, "robots": cmd_robots, "serve": cmd_serve, "walk": cmd_walk}[args.command]
     return handler(args)
 

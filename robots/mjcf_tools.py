@@ -19,7 +19,7 @@ the same name, and with ``discardvisual="true"``. Then:
   as touch sensors only see their own body's geoms; site radius 1.2 x the foot
   radius so it contains the sole contact points) and touch sensor ``<FOOT>_touch``;
 * cameras (``MjcfCamera``, for datasets and telemetry): ``front`` tracks the base from
-  2 m ahead, ``wrist`` is fixed to the end-effector frame looking along its x axis;
+  1.6 m ahead, ``wrist`` is fixed to the end-effector frame looking along its x axis;
 * keyframe ``home``.
 """
 

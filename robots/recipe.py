@@ -185,16 +185,23 @@ _WRIST_PITCH, _FRONT_PITCH = math.radians(20.0), math.radians(12.0)
 
 
 def dataset_cameras(recipe: RobotRecipe) -> tuple[MjcfCamera, ...]:
-    """``front``: 2 m ahead of the base, 0.5 m up, looking back at the robot (tracking the
-    base); ``wrist``: 12 cm behind and 6 cm above the tool centre point, looking along the
-    end-effector's x axis, pitched down 20° (so the gripper is in view)."""
+    """``front``: 1.6 m ahead of the base, 0.5 m up, looking back at the robot (tracking
+    the base); ``wrist``: 20 cm behind and 10 cm above the tool centre point (on the
+    forearm), looking along the end-effector's x axis, pitched down 20° (the gripper in
+    view)."""
     sf, cf = math.sin(_FRONT_PITCH), math.cos(_FRONT_PITCH)
     sw, cw = math.sin(_WRIST_PITCH), math.cos(_WRIST_PITCH)
     return (
-        MjcfCamera("front", recipe.base_frame, (2.0, 0.0, 0.5), (0.0, 1.0, 0.0), (-sf, 0.0, cf), track=True),
         MjcfCamera(
-            "wrist", recipe.ee.name, (-0.12, 0.0, 0.06), (0.0, -1.0, 0.0), (sw, 0.0, cw), fovy_deg=75.0
+            "front",
+            recipe.base_frame,
+            (1.6, 0.0, 0.5),
+            (0.0, 1.0, 0.0),
+            (-sf, 0.0, cf),
+            fovy_deg=50.0,
+            track=True,
         ),
+        MjcfCamera("wrist", recipe.ee.name, (-0.2, 0.0, 0.1), (0.0, -1.0, 0.0), (sw, 0.0, cw), fovy_deg=75.0),
     )
 
 

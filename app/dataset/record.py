@@ -78,7 +78,14 @@ def run_record(cfg: RecordConfig, say: Callable[[str], None] = print) -> dict:
         raise DatasetError("record: --mocap axis: is not supported headless here; use replay:FILE or virtual")
     bvh = BvhText(inp.clip_path) if inp.clip_path is not None else None
     writer = DatasetWriter(
-        cfg.root, desc.name, cfg.fps, [j.name for j in desc.joints], cfg.cameras, cfg.width, cfg.height, cfg.resume
+        cfg.root,
+        desc.name,
+        cfg.fps,
+        [j.name for j in desc.joints],
+        cfg.cameras,
+        cfg.width,
+        cfg.height,
+        cfg.resume,
     )
     for path in writer.removed:
         say(f"record: removed a partial episode's file {path}")
@@ -106,7 +113,13 @@ def _episode(cfg: RecordConfig, desc, inp: ServeInput, bvh: BvhText | None, writ
         t0 = (ep.index * cfg.episode_time_s) % inp.replay.duration
         inp.replay_t = t0
     sink = DatasetSink(writer, ep, sim, dt, desc.ee_frame, cfg.cameras, cfg.width, cfg.height)
-    sink.capture(sim.read())
+    try:
+        sink.capture(sim.read())
+    except Exception as exc:  # no OpenGL context: the usual cause is a machine without a display
+        writer.discard_episode(ep)
+        raise DatasetError(
+            f"cannot render the cameras ({type(exc).__name__}: {exc}); without a display, set MUJOCO_GL=egl"
+        ) from exc
     sinks: list = [sink]
     telemetry = None
     if cfg.rerun:

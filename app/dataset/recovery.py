@@ -30,9 +30,12 @@ def stray_files(root: Path, total_episodes: int) -> list[Path]:
             elif sub == "mocap" and p.name.startswith("episode-"):
                 if int(p.stem.split("-")[1]) >= total_episodes:
                     out.add(p)
-            elif sub in ("data", "videos", "meta/episodes") and p.parent.name.startswith("chunk-"):
-                if layout.episode_of(p) >= total_episodes:
-                    out.add(p)
+            elif (
+                sub in ("data", "videos", "meta/episodes")
+                and p.parent.name.startswith("chunk-")
+                and layout.episode_of(p) >= total_episodes
+            ):
+                out.add(p)
     return sorted(out)
 
 

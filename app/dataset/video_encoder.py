@@ -88,7 +88,9 @@ class VideoEncoder:
     def __init__(self, fps: int, width: int, height: int) -> None:
         ctx = mp.get_context("spawn")
         self._conn, child = ctx.Pipe(duplex=True)
-        self._proc = ctx.Process(target=_encode, args=(child, fps, width, height), name="lta-video", daemon=True)
+        self._proc = ctx.Process(
+            target=_encode, args=(child, fps, width, height), name="lta-video", daemon=True
+        )
         self._proc.start()
         child.close()
         self._q: queue.SimpleQueue = queue.SimpleQueue()

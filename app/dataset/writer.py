@@ -17,8 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from app.dataset import features as F
-from app.dataset import layout, recovery, stats, tables
+from app.dataset import features, layout, recovery, stats, tables
 from app.dataset.video_encoder import VideoEncoder
 
 
@@ -52,21 +51,27 @@ class DatasetWriter:
         self.root = root
         self.fps = int(fps)
         self.removed: list[str] = []
-        feats = F.features(joints, cameras, height, width)
+        feats = features.features(joints, cameras, height, width)
         info_path = root / layout.INFO
         if info_path.exists():
             if not resume:
-                raise layout.DatasetError(f"{root}: a dataset is already there (use --resume to add episodes)")
+                raise layout.DatasetError(
+                    f"{root}: a dataset is already there (use --resume to add episodes)"
+                )
             self.info = layout.read_json(info_path)
             if self.info.get("fps") != self.fps:
-                raise layout.DatasetError(f"{info_path}: fps is {self.info.get('fps')}, recording at {self.fps}")
+                raise layout.DatasetError(
+                    f"{info_path}: fps is {self.info.get('fps')}, recording at {self.fps}"
+                )
             old = {k: {a: b for a, b in v.items() if a != "info"} for k, v in self.info["features"].items()}
             if old != feats:
-                raise layout.DatasetError(f"{info_path}: its features differ from this recording's (robot, cameras)")
+                raise layout.DatasetError(
+                    f"{info_path}: its features differ from this recording's (robot, cameras)"
+                )
             self.removed = recovery.remove_partial(root)
         else:
             root.mkdir(parents=True, exist_ok=True)
-            self.info = F.new_info(robot, self.fps, feats)
+            self.info = features.new_info(robot, self.fps, feats)
             layout.write_json(info_path, self.info)
         self.feats = self.info["features"]
         n = int(self.info["total_episodes"])
@@ -88,7 +93,9 @@ class DatasetWriter:
         }
         ep = Episode(self.episodes, task, cols, max_frames)
         if self.encoder is not None:
-            self.encoder.open({self._key(c): layout.video_file(self.root, self._key(c), ep.index) for c in self.cameras})
+            self.encoder.open(
+                {self._key(c): layout.video_file(self.root, self._key(c), ep.index) for c in self.cameras}
+            )
         return ep
 
     @staticmethod
@@ -126,7 +133,9 @@ class DatasetWriter:
         for key, ft in self.feats.items():
             if ft["dtype"] != "video":
                 ep_stats[key] = stats.feature_stats(c[key][:n].reshape(n, -1))
-        layout.write_bytes(layout.data_file(root, ep.index), tables.parquet_bytes(tables.frames_table(self.feats, c, n)))
+        layout.write_bytes(
+            layout.data_file(root, ep.index), tables.parquet_bytes(tables.frames_table(self.feats, c, n))
+        )
         if ep.mocap is not None:
             layout.write_bytes(layout.mocap_file(root, ep.index), ep.mocap)
         row = tables.episode_row(ep.index, [ep.task], n, from_index, fps, videos, ep_stats)
