@@ -238,6 +238,18 @@ class MujocoSim:
             flags[f] = False
         return renderer.render()
 
+    def render_state(self) -> np.ndarray:
+        """A copy of MuJoCo's ``qpos``: all a :class:`~app.backends.mujoco_cameras.MujocoCameras`
+        in another process needs to render this instant."""
+        return self.data.qpos.copy()
+
+    @staticmethod
+    def camera_spec_of(desc: RobotDescription, cameras: tuple[str, ...], width: int, height: int):
+        """The picklable spec of ``desc``'s MJCF ``cameras`` for a rendering process."""
+        from app.backends.mujoco_cameras import MujocoCameraSpec
+
+        return MujocoCameraSpec(desc.mjcf_xml, tuple(cameras), width, height)
+
     # -- simulation-only ---------------------------------------------------------------------
     def scale_floor_friction(self, factor: float) -> None:
         """Multiply the sliding friction of every ground plane by ``factor``."""

@@ -5,8 +5,9 @@ Frame ``k`` (``timestamp = k / fps``) observes the robot at the first tick end a
 first tick): joints, base and EE pose, and the camera images rendered at that instant.
 Its action is what the controller did with that observation, one tick later: the
 set-points and feed-forward sent, the EE target, the strategy and hand codes, and the
-operator input of that tick. Cameras are rendered here (MuJoCo needs the loop's data);
-encoding happens in the encoder process (``video_encoder``).
+operator input of that tick. Cameras are rendered in the encoder process from a copy of the
+simulation's configuration where the backend offers one (``MujocoSim.render_state``),
+else here; encoding always happens in the encoder process (``video_encoder``).
 """
 
 from __future__ import annotations
@@ -69,8 +70,11 @@ class DatasetSink:
         poses = self.backend.body_poses()
         c["observation.ee_pose"][k, :3] = poses.pos[self._ee]
         c["observation.ee_pose"][k, 3:] = poses.quat_wxyz[self._ee, [1, 2, 3, 0]]
-        for cam in self.cameras:
-            self.w.frame(cam, self.backend.render(cam, self.width, self.height))
+        if self.w.renders and self.cameras:
+            self.w.frame_state(self.backend.render_state())  # type: ignore[attr-defined]
+        else:
+            for cam in self.cameras:
+                self.w.frame(cam, self.backend.render(cam, self.width, self.height))
         self._pending = k
         self.ep.n = k + 1
         self._next_t = (k + 1) / self.fps

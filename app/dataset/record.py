@@ -77,15 +77,10 @@ def run_record(cfg: RecordConfig, say: Callable[[str], None] = print) -> dict:
         inp.close()
         raise DatasetError("record: --mocap axis: is not supported headless here; use replay:FILE or virtual")
     bvh = BvhText(inp.clip_path) if inp.clip_path is not None else None
+    spec = MujocoSim.camera_spec_of(desc, cfg.cameras, cfg.width, cfg.height)
+    joints = [j.name for j in desc.joints]
     writer = DatasetWriter(
-        cfg.root,
-        desc.name,
-        cfg.fps,
-        [j.name for j in desc.joints],
-        cfg.cameras,
-        cfg.width,
-        cfg.height,
-        cfg.resume,
+        cfg.root, desc.name, cfg.fps, joints, cfg.cameras, cfg.width, cfg.height, cfg.resume, camera_spec=spec
     )
     for path in writer.removed:
         say(f"record: removed a partial episode's file {path}")

@@ -1,7 +1,10 @@
 """Camera frames to mp4 with PyAV, in a process of its own (never in the control loop).
 
-The loop hands each rendered frame to :class:`VideoEncoder.frame`, which only queues it; a
-feeder thread pickles it down a pipe to the encoder process, which encodes (H.264,
+With a camera spec (:class:`~app.backends.mujoco_cameras.MujocoCameraSpec`) the process
+also renders: the loop hands it the simulation's configuration (:meth:`VideoEncoder.state`,
+a copy of ``qpos``) and the process renders every camera there. Without one, the loop
+hands it rendered frames (:meth:`VideoEncoder.frame`). Either call only queues; a feeder
+thread pickles the message down a pipe to the encoder process, which encodes (H.264,
 yuv420p, a key frame every 2 frames as LeRobot does, for exact seeks) and muxes it. At
 the episode's end :meth:`VideoEncoder.finish` waits until every stream is flushed,
 closed, fsynced and renamed into place, and returns each stream's frame count and
@@ -27,11 +30,29 @@ OPTIONS = {"g": "2", "crf": "23", "preset": "veryfast"}
 STAT_EVERY, STAT_STRIDE = 5, 4
 
 
-def _encode(conn, fps: int, width: int, height: int) -> None:
+def _add_frame(streams: dict, key: str, img: np.ndarray) -> None:
+    import av
+
+    out, st, _, _, n, samples = streams[key]
+    frame = av.VideoFrame.from_ndarray(img, format="rgb24")
+    frame.pts = n[0]
+    for pkt in st.encode(frame):
+        out.mux(pkt)
+    if n[0] % STAT_EVERY == 0:
+        samples.append(img[::STAT_STRIDE, ::STAT_STRIDE].copy())
+    n[0] += 1
+
+
+def _encode(conn, fps: int, width: int, height: int, spec) -> None:
+    import os
+
+    os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported in this process
     import av
 
     from app.dataset.stats import image_stats
 
+    cams = spec.open() if spec is not None else None
+    keys = [f"observation.images.{c}" for c in spec.cameras] if spec is not None else []
     streams: dict[str, tuple] = {}
     try:
         while True:
@@ -49,15 +70,10 @@ def _encode(conn, fps: int, width: int, height: int) -> None:
                     st.codec_context.thread_count = 1
                     streams[key] = (out, st, tmp, final, [0], [])
             elif kind == "frame":
-                _, key, img = msg
-                out, st, _, _, n, samples = streams[key]
-                frame = av.VideoFrame.from_ndarray(img, format="rgb24")
-                frame.pts = n[0]
-                for pkt in st.encode(frame):
-                    out.mux(pkt)
-                if n[0] % STAT_EVERY == 0:
-                    samples.append(img[::STAT_STRIDE, ::STAT_STRIDE])
-                n[0] += 1
+                _add_frame(streams, msg[1], msg[2])
+            elif kind == "state":
+                for key, img in zip(keys, cams.render(msg[1]), strict=True):
+                    _add_frame(streams, key, img)
             elif kind == "finish":
                 result = {}
                 for key, (out, st, tmp, final, n, samples) in streams.items():
@@ -85,11 +101,11 @@ def _encode(conn, fps: int, width: int, height: int) -> None:
 class VideoEncoder:
     """Parent-side handle of the encoder process (see module docstring)."""
 
-    def __init__(self, fps: int, width: int, height: int) -> None:
+    def __init__(self, fps: int, width: int, height: int, spec=None) -> None:
         ctx = mp.get_context("spawn")
         self._conn, child = ctx.Pipe(duplex=True)
         self._proc = ctx.Process(
-            target=_encode, args=(child, fps, width, height), name="lta-video", daemon=True
+            target=_encode, args=(child, fps, width, height, spec), name="lta-video", daemon=True
         )
         self._proc.start()
         child.close()
@@ -114,6 +130,10 @@ class VideoEncoder:
     def frame(self, key: str, img: np.ndarray) -> None:
         """Queue an RGB (H, W, 3) uint8 frame (the array must not be written afterwards)."""
         self._q.put(("frame", key, img))
+
+    def state(self, qpos: np.ndarray) -> None:
+        """Queue the configuration to render every camera at (needs a camera spec)."""
+        self._q.put(("state", qpos))
 
     def _reply(self, timeout: float) -> tuple[str, object]:
         try:

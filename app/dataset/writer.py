@@ -47,6 +47,7 @@ class DatasetWriter:
         width: int,
         height: int,
         resume: bool = False,
+        camera_spec=None,
     ) -> None:
         self.root = root
         self.fps = int(fps)
@@ -78,7 +79,9 @@ class DatasetWriter:
         self.tasks = recovery.committed_tasks(root, int(self.info["total_tasks"])) if n else []
         self.ep_stats = [recovery.episode_stats(root, e) for e in range(n)]
         self.cameras = tuple(cameras)
-        self.encoder = VideoEncoder(self.fps, width, height) if cameras else None
+        # With a camera spec (the backend's), the encoder process renders the cameras too.
+        self.renders = camera_spec is not None
+        self.encoder = VideoEncoder(self.fps, width, height, camera_spec) if cameras else None
 
     @property
     def episodes(self) -> int:
@@ -106,6 +109,11 @@ class DatasetWriter:
         """The current frame's image from ``camera`` (to the encoder process)."""
         assert self.encoder is not None
         self.encoder.frame(self._key(camera), img)
+
+    def frame_state(self, qpos: np.ndarray) -> None:
+        """The current frame as a configuration, rendered by the encoder process."""
+        assert self.encoder is not None
+        self.encoder.state(qpos)
 
     def end_episode(self, ep: Episode) -> dict:
         """Commit ``ep`` durably (see module docstring); returns a summary."""
