@@ -132,6 +132,8 @@ class ControlService:
         self.error: str | None = None  # last loop exception (the loop holds the robot)
         self._timing: dict = {}
         self.on_publish: Callable[[Snapshot], None] | None = None  # called in the loop thread
+        #: More sinks for the loop (set before start: a dataset sink, benchmarks).
+        self.extra_sinks: list = []
         self._publish(self.backend.read())
 
     # -- commands (any thread) ----------------------------------------------------------
@@ -282,7 +284,7 @@ class ControlService:
     def _run(self) -> None:
         self._published_tick = 0
         telemetry = self._open_telemetry()
-        sinks = (self,) if telemetry is None else (self, telemetry)
+        sinks = (self, *self.extra_sinks, *(() if telemetry is None else (telemetry,)))
         loop = ControlLoop(self.backend, self, self._source, self.clock, sinks)
         try:
             loop.run()

@@ -47,6 +47,10 @@ def _encode(conn, fps: int, width: int, height: int, spec) -> None:
     import os
 
     os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported in this process
+    # Software OpenGL (llvmpipe) renders on every core by default: one thread, and a lower
+    # priority, leave the CPUs to the control loop.
+    os.environ.setdefault("LP_NUM_THREADS", "1")
+    os.nice(10)
     import av
 
     from app.dataset.stats import image_stats
