@@ -85,17 +85,28 @@ def run_record(cfg: RecordConfig, say: Callable[[str], None] = print) -> dict:
     for path in writer.removed:
         say(f"record: removed a partial episode's file {path}")
     done = []
+    telemetry = None
     try:
-        for _ in range(cfg.episodes):
-            done.append(_episode(cfg, desc, inp, bvh, writer))
+        if cfg.rerun:  # one recording for all episodes, one after another on its timelines
+            from app.sinks.rerun_sink import RerunSink
+
+            telemetry = RerunSink(cfg.rerun, _home_sim(desc), TeleopConfig().dt)
+        for k in range(cfg.episodes):
+            done.append(_episode(cfg, desc, inp, bvh, writer, telemetry, k))
             say(f"record: episode {done[-1]['episode']} saved ({done[-1]['frames']} frames)")
     finally:
+        if telemetry is not None:
+            telemetry.close()
         writer.close()
         inp.close()
     return {"root": str(cfg.root), "episodes": done, "removed": writer.removed, "total": writer.episodes}
 
 
-def _episode(cfg: RecordConfig, desc, inp: ServeInput, bvh: BvhText | None, writer: DatasetWriter) -> dict:
+def _episode(
+    cfg: RecordConfig, desc, inp: ServeInput, bvh: BvhText | None, writer: DatasetWriter, telemetry, k: int
+) -> dict:
+    """Record and commit one episode (the ``k``-th of this run), with ``telemetry`` beside
+    it (a Rerun sink, or None)."""
     tcfg = TeleopConfig()
     dt = tcfg.dt
     ctl = TeleopController(desc, tcfg)
@@ -116,28 +127,28 @@ def _episode(cfg: RecordConfig, desc, inp: ServeInput, bvh: BvhText | None, writ
             f"cannot render the cameras ({type(exc).__name__}: {exc}); without a display, set MUJOCO_GL=egl"
         ) from exc
     sinks: list = [sink]
-    telemetry = None
-    if cfg.rerun:
-        from app.sinks.rerun_sink import RerunSink
-
-        telemetry = RerunSink(cfg.rerun, sim, dt)
-        sinks.append(telemetry)
     # One tick more than the last frame's time: its action comes from the tick after it.
     n_ticks = int(np.ceil((frames - 1) / cfg.fps / dt)) + 2
+    if telemetry is not None:
+        telemetry.rebind(sim, k * n_ticks, k * n_ticks * dt)
+        sinks.append(telemetry)
     try:
         ControlLoop(sim, ctl, lambda t: inp.frame(t, dt), SimClock(dt, n_ticks), sinks).run()
     except BaseException:
         writer.discard_episode(ep)
         raise
-    finally:
-        if telemetry is not None:
-            telemetry.close()
     if ep.n < frames:
         writer.discard_episode(ep)
         raise DatasetError(f"episode {ep.index}: {ep.n} of {frames} frames recorded")
     if bvh is not None:
         ep.mocap = bvh.segment(t0, t0 + cfg.episode_time_s)
     return writer.end_episode(ep)
+
+
+def _home_sim(desc) -> MujocoSim:
+    frames = TeleopController(desc).frames
+    q0 = frames.home_q()
+    return MujocoSim(desc, np.concatenate([q0[:7], frames.joints_of(q0)]))
 
 
 def main_record(cfg: RecordConfig) -> int:

@@ -128,6 +128,7 @@ class RerunSink:
             cfg.capacity,
         )
         self._events: deque[tuple[int, float, str]] = deque()
+        self.tick_offset, self.time_offset = 0, 0.0
         self._last_strategy: str | None = None
         self.rec, self.lines = open_stream(targets, cfg)
         scene.log_robot_model(self.rec, sc)
@@ -143,8 +144,8 @@ class RerunSink:
             return False
         cols, i = slot
         try:
-            t = rec.t + self.dt
-            cols["tick"][i] = rec.i
+            t = rec.t + self.dt + self.time_offset
+            cols["tick"][i] = rec.i + self.tick_offset
             cols["t"][i] = t
             a = rec.after
             if a.foot_force is not None:
@@ -170,7 +171,7 @@ class RerunSink:
                     cols["stance"][i, k] = name in tick.stance
                 if tick.strategy != self._last_strategy:
                     self._last_strategy = tick.strategy
-                    self._events.append((rec.i, t, tick.strategy))
+                    self._events.append((rec.i + self.tick_offset, t, tick.strategy))
             else:
                 sc[:] = np.nan
                 cols["codes"][i] = np.nan
@@ -182,7 +183,7 @@ class RerunSink:
             cols["hand"][i] = np.nan if hand is None else hand.position
             if self.extras is not None:
                 cols["extras"][i] = self.extras(rec)
-            if rec.i % self.cfg.pose_every == 0:
+            if (rec.i + self.tick_offset) % self.cfg.pose_every == 0:
                 poses = self.backend.body_poses()
                 cols["body_pos"][i] = poses.pos
                 cols["body_quat"][i] = poses.quat_wxyz[:, [1, 2, 3, 0]]
@@ -266,6 +267,12 @@ class RerunSink:
             strips.append(ring)
             lengths.append(1)
         self.rec.send_columns(scene.SUPPORT, idx, rr.LineStrips3D.columns(strips=strips).partition(lengths))
+
+    def rebind(self, backend: Backend, tick_offset: int, time_offset: float) -> None:
+        """Follow another run of the same robot (the next recorded episode, on a fresh
+        simulation) on the same recording, its ticks and time after the last run's."""
+        self.backend, self.tick_offset, self.time_offset = backend, tick_offset, time_offset
+        self._last_strategy = None
 
     def close(self) -> None:
         """Send what is left, flush and disconnect (idempotent)."""
