@@ -56,7 +56,8 @@ $(LEROBOT_VENV)/.installed:
 	$(LEROBOT_VENV)/bin/pip install -q torch==2.13.0 torchvision
 	$(LEROBOT_VENV)/bin/pip install -q "datasets>=4.8,<5" "pandas>=2,<3" "pyarrow>=21,<30" "av>=15,<16" \
 		"jsonlines>=4,<5" "draccus>=0.11.6,<0.12" "einops>=0.8,<0.9" "safetensors>=0.4.3,<1" \
-		"huggingface-hub>=1.6,<2" "packaging>=24.2,<26" "termcolor>=2.4,<4" "tqdm>=4.66,<5" "Pillow>=10,<13"
+		"huggingface-hub>=1.6,<2" "packaging>=24.2,<26" "termcolor>=2.4,<4" "tqdm>=4.66,<5" "Pillow>=10,<13" \
+		"gymnasium>=1.1.1,<2" "requests>=2.32,<3"
 	touch $@
 
 lerobot-check: install $(LEROBOT_VENV)/.installed
