@@ -33,7 +33,11 @@ def _expected_type(ft: dict) -> pa.DataType:
     t = {"float32": pa.float32(), "float64": pa.float64(), "int64": pa.int64(), "bool": pa.bool_()}[
         ft["dtype"]
     ]
-    return t if list(ft["shape"]) == [1] else pa.list_(t, int(ft["shape"][0]))
+    if list(ft["shape"]) == [1]:
+        return t
+    for width in reversed(ft["shape"]):
+        t = pa.list_(t, int(width))
+    return t
 
 
 def video_frames(path: Path) -> int:

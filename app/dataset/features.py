@@ -13,8 +13,8 @@ Per frame, at the recording rate (``fps``, integer; ``timestamp = frame_index / 
   strategy sets none;
 - ``teleop.strategy`` (1,) int64: index into the feature's ``labels`` in info.json
   (TS0, TS1a, ...);
-- ``teleop.hand_codes`` (10,) int64: left then right hand, thumb..pinky, 1 = closed,
-  -1 = no finger data;
+- ``teleop.hand_codes`` (2, 5) int64: row 0 the left hand, row 1 the right, thumb..pinky,
+  1 = closed, -1 = no finger data;
 - ``teleop.operator_hands`` (27,): the operator's raw input (hip frame, m; rotation
   x-y-z-w): right hand position + quaternion, left likewise, right then left flexion per
   digit (rad), valid flags (right, left, frame); zeros where absent;
@@ -66,9 +66,7 @@ def features(joints: Sequence[str], cameras: Sequence[str], height: int, width: 
         "action.effort_ff": _vec(joints),
         "action.ee_target": _vec(("x", "y", "z")),
         "teleop.strategy": {"dtype": "int64", "shape": [1], "names": None, "labels": list(STRATEGIES)},
-        "teleop.hand_codes": _vec(
-            [f"{side}.{d}" for side in ("left", "right") for d in DIGITS], dtype="int64"
-        ),
+        "teleop.hand_codes": {"dtype": "int64", "shape": [2, 5], "names": ["hand", "digit"]},
         "teleop.operator_hands": _vec(HANDS_NAMES),
     }
     for cam in cameras:

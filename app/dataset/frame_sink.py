@@ -89,8 +89,8 @@ class DatasetSink:
         if isinstance(tick, TeleopTick):
             c["action.ee_target"][k] = ee if tick.ee_target is None else tick.ee_target
             c["teleop.strategy"][k] = STRATEGIES.index(tick.strategy) if tick.strategy in STRATEGIES else -1
-            codes[:5] = -1 if tick.left_code is None else tick.left_code
-            codes[5:] = -1 if tick.right_code is None else tick.right_code
+            codes[0] = -1 if tick.left_code is None else tick.left_code
+            codes[1] = -1 if tick.right_code is None else tick.right_code
         else:
             c["action.ee_target"][k] = ee
             c["teleop.strategy"][k] = -1

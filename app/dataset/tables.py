@@ -1,7 +1,8 @@
 """Arrow tables of the dataset's parquet files: frames, one episode's metadata row, tasks.
 
 Column types follow LeRobot's reader (``datasets`` features from info.json): a (1,)
-feature is a plain column, an (n,) feature a fixed-size list of n. ``meta/tasks.parquet``
+feature is a plain column, an (n,) feature a fixed-size list of n, an (a, b) feature a
+fixed-size list of a fixed-size lists of b. ``meta/tasks.parquet``
 carries pandas' index metadata so that ``pandas.read_parquet`` gives a frame indexed by
 the task text, as LeRobot expects (written without pandas, which is not a dependency).
 """
@@ -28,9 +29,11 @@ def frames_table(feats: dict, cols: dict[str, np.ndarray], n: int) -> pa.Table:
         v = np.ascontiguousarray(cols[key][:n]).astype(ft["dtype"], copy=False)
         if list(ft["shape"]) == [1]:
             arrays.append(pa.array(v.reshape(n), type=t))
-        else:
-            width = int(ft["shape"][0])
-            arrays.append(pa.FixedSizeListArray.from_arrays(pa.array(v.reshape(-1), type=t), width))
+        else:  # (n,) or (a, b): nested fixed-size lists (``datasets`` Sequence / Array2D)
+            arr = pa.array(v.reshape(-1), type=t)
+            for width in reversed(ft["shape"]):
+                arr = pa.FixedSizeListArray.from_arrays(arr, int(width))
+            arrays.append(arr)
         names.append(key)
     return pa.Table.from_arrays(arrays, names=names)
 

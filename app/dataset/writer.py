@@ -140,7 +140,9 @@ class DatasetWriter:
         c["task_index"][:n, 0] = self.tasks.index(ep.task)
         for key, ft in self.feats.items():
             if ft["dtype"] != "video":
-                ep_stats[key] = stats.feature_stats(c[key][:n].reshape(n, -1))
+                st = stats.feature_stats(c[key][:n].reshape(n, -1))
+                shape = ft["shape"]  # per element, as LeRobot keeps them
+                ep_stats[key] = {s: v if s == "count" else v.reshape(shape) for s, v in st.items()}
         layout.write_bytes(
             layout.data_file(root, ep.index), tables.parquet_bytes(tables.frames_table(self.feats, c, n))
         )

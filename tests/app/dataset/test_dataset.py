@@ -61,6 +61,7 @@ def test_two_episodes_have_the_v3_layout_and_schema(dataset: Path) -> None:
         assert feats[key]["info"]["video.codec"] == "h264" and feats[key]["info"]["video.fps"] == FPS
     assert len(feats["observation.state"]["names"]) == feats["observation.state"]["shape"][0] == 19
     assert feats["teleop.strategy"]["labels"][:2] == ["TS0", "TS1a"]
+    assert feats["teleop.hand_codes"]["shape"] == [2, 5]
     tasks = pq.read_table(dataset / "meta/tasks.parquet")
     assert tasks.to_pydict() == {"task_index": [0], "task": ["reach with the arm"]}
     assert json.loads(tasks.schema.metadata[b"pandas"])["index_columns"] == ["task"]
@@ -72,7 +73,10 @@ def test_two_episodes_have_the_v3_layout_and_schema(dataset: Path) -> None:
                 assert key not in t.column_names
                 continue
             typ = {"float32": pa.float32(), "int64": pa.int64()}[ft["dtype"]]
-            want = typ if ft["shape"] == [1] else pa.list_(typ, ft["shape"][0])
+            want = typ
+            if ft["shape"] != [1]:
+                for width in reversed(ft["shape"]):
+                    want = pa.list_(want, width)
             assert t.schema.field(key).type == want, key
         fi = t.column("frame_index").to_numpy()
         assert np.array_equal(fi, np.arange(n))
