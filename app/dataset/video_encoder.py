@@ -14,6 +14,7 @@ per-channel pixel statistics (from every 5th frame, every 4th pixel each way).
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import queue
 import threading
 from fractions import Fraction
@@ -43,8 +44,21 @@ def _add_frame(streams: dict, key: str, img: np.ndarray) -> None:
     n[0] += 1
 
 
-def _encode(conn, fps: int, width: int, height: int, spec) -> None:
-    import os
+def _die_with_parent() -> None:
+    """Linux: SIGKILL this process when the recording process dies (a killed recorder
+    must not leave an encoder writing into the dataset that a ``--resume`` then reuses)."""
+    import contextlib
+    import ctypes
+    import signal
+
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+
+
+def _encode(conn, fps: int, width: int, height: int, spec, parent: int) -> None:
+    _die_with_parent()
+    if os.getppid() != parent:  # died before the line above took effect
+        return
 
     os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported in this process
     # Software OpenGL (llvmpipe) renders on every core by default: one thread, and a lower
@@ -60,7 +74,10 @@ def _encode(conn, fps: int, width: int, height: int, spec) -> None:
     streams: dict[str, tuple] = {}
     try:
         while True:
-            msg = conn.recv()
+            try:
+                msg = conn.recv()
+            except (EOFError, OSError):  # the recording process is gone
+                return
             kind = msg[0]
             if kind == "open":
                 for key, final in msg[1].items():
@@ -96,8 +113,6 @@ def _encode(conn, fps: int, width: int, height: int, spec) -> None:
                 conn.send(("discarded", None))
             elif kind == "stop":
                 return
-    except (EOFError, OSError):
-        return
     except Exception as exc:  # reported to the parent, which raises DatasetError
         conn.send(("error", f"{type(exc).__name__}: {exc}"))
 
@@ -109,7 +124,7 @@ class VideoEncoder:
         ctx = mp.get_context("spawn")
         self._conn, child = ctx.Pipe(duplex=True)
         self._proc = ctx.Process(
-            target=_encode, args=(child, fps, width, height, spec), name="lta-video", daemon=True
+            target=_encode, args=(child, fps, width, height, spec, os.getpid()), name="lta-video", daemon=True
         )
         self._proc.start()
         child.close()
