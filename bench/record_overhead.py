@@ -2,7 +2,7 @@
 episode (two cameras at 30 fps, rendered and encoded in the encoder process) and Rerun
 telemetry (saved to an .rrd) on, against the same loop with both off, interleaved.
 
-    python bench/record_overhead.py [--ticks 5000] [--runs 3] [--realtime]
+    python bench/record_overhead.py [--ticks 5000] [--runs 3] [--realtime] [--no-cameras]
         [--json out/bench_record_overhead.json]
 
 Runs :class:`app.service.ControlService` in this process (the serve loop: ``PacedClock``,
@@ -11,7 +11,9 @@ the real-time loop (SCHED_FIFO, spinning: needs the privilege, and takes a whole
 the default sleeps through each tick's slack, as the tests do, which misses more on a
 busy host. Reports per case the median over runs of: tick work median / p99 (µs, 10 µs
 bins), missed deadlines, skipped periods; and the p99 ratio on / off.
-Issue 15's target: < 10 % higher p99 and no added misses at 500 Hz.
+Issue 15's target: < 10 % higher p99 and no added misses at 500 Hz. ``--no-cameras``
+records the dataset without videos (the loop-side cost alone, without the rendering
+process competing for the CPUs).
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ CLIP = REPO / "recordings" / "sample_all_strategies.bvh"
 CAMERAS, W, H, FPS = ("front", "wrist"), 256, 192, 30
 
 
-def run_once(on: bool, ticks: int, realtime: bool, tmp: Path, k: int) -> dict:
+def run_once(on: bool, ticks: int, realtime: bool, tmp: Path, k: int, cameras: tuple[str, ...]) -> dict:
     cfg = ServeConfig(
         mocap=f"replay:{CLIP}", max_ticks=ticks, realtime=realtime, pin_cpus=False, idle_filler=False
     )
@@ -47,11 +49,11 @@ def run_once(on: bool, ticks: int, realtime: bool, tmp: Path, k: int) -> dict:
     if on:
         desc = svc.desc
         writer = DatasetWriter(
-            tmp / f"ds{k}", desc.name, FPS, [j.name for j in desc.joints], CAMERAS, W, H,
-            camera_spec=MujocoSim.camera_spec_of(desc, CAMERAS, W, H),
+            tmp / f"ds{k}", desc.name, FPS, [j.name for j in desc.joints], cameras, W, H,
+            camera_spec=MujocoSim.camera_spec_of(desc, cameras, W, H),
         )  # fmt: skip
         ep = writer.begin_episode("bench", int(ticks * cfg.teleop.dt * FPS) + 4)
-        sink = DatasetSink(writer, ep, svc.backend, cfg.teleop.dt, desc.ee_frame, CAMERAS, W, H)
+        sink = DatasetSink(writer, ep, svc.backend, cfg.teleop.dt, desc.ee_frame, cameras, W, H)
         sink.capture(svc.backend.read())
         svc.extra_sinks.append(sink)
     svc.run_here()
@@ -76,13 +78,15 @@ def main() -> None:
     ap.add_argument("--ticks", type=int, default=5000)
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--realtime", action="store_true")
+    ap.add_argument("--no-cameras", dest="cameras", action="store_false")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
     runs: dict[str, list[dict]] = {"off": [], "on": []}
+    cameras = CAMERAS if args.cameras else ()
     with tempfile.TemporaryDirectory() as d:
         for k in range(args.runs):
             for case in ("off", "on"):
-                r = run_once(case == "on", args.ticks, args.realtime, Path(d), k)
+                r = run_once(case == "on", args.ticks, args.realtime, Path(d), k, cameras)
                 runs[case].append(r)
                 print(case, r, flush=True)
     med = {c: {m: statistics.median(r[m] for r in rs) for m in rs[0]} for c, rs in runs.items()}
@@ -90,7 +94,7 @@ def main() -> None:
         "ticks_per_run": args.ticks,
         "runs": args.runs,
         "realtime": args.realtime,
-        "cameras": list(CAMERAS),
+        "cameras": list(cameras),
         "camera_px": [W, H],
         "fps": FPS,
         "median": med,

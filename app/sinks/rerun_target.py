@@ -56,3 +56,17 @@ def parse_target(text: str) -> RerunTarget:
 def parse_targets(texts: list[str] | tuple[str, ...] | None) -> tuple[RerunTarget, ...]:
     """Every ``--rerun`` value given (none: no telemetry)."""
     return tuple(parse_target(t) for t in texts or ())
+
+
+@dataclass
+class RerunConfig:
+    """rate_hz: sends per second (10-50). pose_every: ticks between body transforms.
+    capacity: rows buffered between two sends (beyond: dropped and counted).
+    web_port: the web viewer's port for ``serve`` targets."""
+
+    rate_hz: float = 10.0
+    pose_every: int = 10
+    capacity: int = 2048
+    web_port: int = 9090
+    app_id: str = "lta-console"
+    start_timeout_s: float = 120.0

@@ -61,8 +61,9 @@ def test_saved_replay_recording_verifies_and_holds_the_telemetry(tmp_path: Path)
     ticks = round(seconds / 0.002)
     for ent in ("plots/timing/tick_us", "plots/timing/qp_us", "plots/errors/ee_mm", "plots/teleop/strategy"):
         assert rows.get(ent) == ticks, (ent, rows.get(ent))  # every tick, none dropped
-    for ent in (scene.EE_TARGET, scene.EE_MEASURED, scene.COM, scene.FEET, scene.SUPPORT):
+    for ent in (scene.EE_TARGET, scene.EE_MEASURED, scene.COM, scene.FEET):
         assert rows.get(ent) == ticks, ent
+    assert rows.get(scene.SUPPORT) == ticks // 10  # with the body transforms
     assert rows.get("plots/teleop/codes") == ticks and rows.get("plots/foot_force") == ticks
     assert rows.get(scene.STRATEGY_LOG, 0) >= 1  # at least the first strategy
     # the model once (static shapes) and the bodies moved every 10th tick
