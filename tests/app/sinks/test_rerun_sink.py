@@ -71,7 +71,10 @@ def test_saved_replay_recording_verifies_and_holds_the_telemetry(tmp_path: Path)
     assert rows.get(f"{scene.ROBOT}/trunk") == ticks // 10
 
 
-def test_sigterm_mid_replay_still_closes_the_recording(tmp_path: Path) -> None:
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+def test_a_signal_mid_replay_still_closes_the_recording(tmp_path: Path, sig: signal.Signals) -> None:
+    """SIGTERM: the replay exits through its ``finally`` blocks (exit 143). SIGKILL: the
+    sender process sees its pipe end and closes the recording itself."""
     rrd = tmp_path / "killed.rrd"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
@@ -84,11 +87,12 @@ def test_sigterm_mid_replay_still_closes_the_recording(tmp_path: Path) -> None:
     try:
         # the model is logged before the first tick; wait for ticks to follow it
         wait_until(lambda: rrd.exists() and rrd.stat().st_size > 300_000, "the recording to grow")
-        proc.send_signal(signal.SIGTERM)
+        proc.send_signal(sig)
         _, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 143, err
-    _verify(rrd)
+    assert proc.returncode == (143 if sig == signal.SIGTERM else -9), err
+    verify = [str(RERUN), "rrd", "verify", str(rrd)]
+    wait_until(lambda: subprocess.run(verify, capture_output=True).returncode == 0, "the recording's footer")
     assert _entities(rrd).get("plots/timing/tick_us", 0) > 0
