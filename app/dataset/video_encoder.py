@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from app.dataset.layout import DatasetError, commit, partial_path
+from app.sinks.helper_process import leave_the_loop_alone
 
 CODEC, PIX_FMT = "libx264", "yuv420p"
 #: Encoder options: a key frame every 2 frames (LeRobot's ``g=2``: a seek decodes at most
@@ -64,7 +65,7 @@ def _encode(conn, fps: int, width: int, height: int, spec, parent: int) -> None:
     # Software OpenGL (llvmpipe) renders on every core by default: one thread, and a lower
     # priority, leave the CPUs to the control loop.
     os.environ.setdefault("LP_NUM_THREADS", "1")
-    os.nice(10)
+    leave_the_loop_alone()
     import av
 
     from app.dataset.stats import image_stats

@@ -20,6 +20,7 @@ import rerun as rr
 
 from app.backends.base import SceneDescription
 from app.sinks import rerun_scene as scene
+from app.sinks.helper_process import leave_the_loop_alone
 from app.sinks.rerun_target import RerunConfig, RerunTarget
 
 
@@ -143,6 +144,7 @@ def serve(conn, targets, cfg, sc: SceneDescription, extra_groups) -> None:
     """The sender process: ("rows", cols, n, events) batches, then ("close",)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)  # closed by the parent, or at the pipe's end
+    leave_the_loop_alone()
     try:
         sender = RerunSender(targets, cfg, sc, extra_groups)
     except Exception as exc:
