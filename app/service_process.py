@@ -142,7 +142,13 @@ class ServiceProcess:
         recv, send = ctx.Pipe(duplex=False)
         ready_recv, ready_send = ctx.Pipe(duplex=False)
         self._proc = ctx.Process(
-            target=_child, args=(cfg, self._commands, send, ready_send), name="lta-control", daemon=True
+            # Not a daemon: its sinks start helper processes (Rerun sender, video encoder),
+            # which a daemonic process may not have; stop() ends it, and it stops by itself
+            # when this process dies (see _serve).
+            target=_child,
+            args=(cfg, self._commands, send, ready_send),
+            name="lta-control",
+            daemon=False,
         )
         self._proc.start()
         send.close()

@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from serve_helpers import wait_until
+from serve_helpers import free_port, wait_until
 
 from app.replay import ReplayConfig, run_replay
 from app.sinks import rerun_scene as scene
@@ -96,3 +96,17 @@ def test_a_signal_mid_replay_still_closes_the_recording(tmp_path: Path, sig: sig
     verify = [str(RERUN), "rrd", "verify", str(rrd)]
     wait_until(lambda: subprocess.run(verify, capture_output=True).returncode == 0, "the recording's footer")
     assert _entities(rrd).get("plots/timing/tick_us", 0) > 0
+
+
+def test_serve_streams_from_its_control_process_and_closes_the_recording(tmp_path: Path) -> None:
+    """``serve --rerun``: the sink lives in the control process (which may start the sender
+    process); the recording is complete once serve has stopped by itself."""
+    rrd = tmp_path / "serve.rrd"
+    ports = ["--port", str(free_port()), "--status-port", str(free_port())]
+    cmd = [sys.executable, "-m", "app.cli", "serve", "--no-realtime", "--duration", "4", *ports,
+           "--rerun", f"save={rrd}"]  # fmt: skip
+    out = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    _verify(rrd)
+    rows = _entities(rrd)
+    assert rows.get("plots/timing/tick_us", 0) > 0 and rows.get(f"{scene.ROBOT}/trunk", 0) > 0
