@@ -4,6 +4,8 @@ Subcommands:
     replay FILE.bvh   drive the simulated robot from a recorded clip, headless, print/write a report
     robots            list the robots in the registry
     walk              walk the simulated robot headless (gait scheduler, estimator, metrics)
+    record            record teleoperated episodes into a LeRobot v3.0 dataset, headless
+    dataset           check a dataset, or replay an episode's actions (app/dataset/commands.py)
     serve             start the operator console: MuJoCo in real time, browser UI, prints the URL
 """
 
@@ -18,6 +20,32 @@ from robots import registry
 
 RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
 SAMPLE_CLIP = RECORDINGS / "sample_all_strategies.bvh"
+
+
+def _add_rerun(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--rerun",
+        action="append",
+        metavar="spawn|serve[=PORT]|connect=URL|save=PATH.rrd",
+        help="stream telemetry to Rerun (repeatable; app/sinks/rerun_target.py)",
+    )
+
+
+def _rerun_targets(args: argparse.Namespace, command: str):
+    """The parsed ``--rerun`` values; SIGTERM then exits through ``finally`` blocks (so a
+    recording is closed with its footer), as SIGINT does."""
+    import signal
+
+    from app.sinks.rerun_target import RerunTargetError, parse_targets
+
+    try:
+        targets = parse_targets(args.rerun)
+    except RerunTargetError as exc:
+        print(f"lta-console {command}: {exc}", file=sys.stderr)
+        raise SystemExit(2) from exc
+    if targets:
+        signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    return targets
 
 
 def _replay_parser(sub: argparse._SubParsersAction) -> None:
@@ -40,6 +68,7 @@ def _replay_parser(sub: argparse._SubParsersAction) -> None:
         default="wbc",
         help="wbc: thesis IK-WBC; direct: EE-only IK baseline (thesis Fig. 3.5)",
     )
+    _add_rerun(p)
 
 
 def _print_summary(report: dict) -> None:
@@ -76,6 +105,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     if not args.clip.is_file():
         print(f"lta-console replay: {args.clip}: no such file", file=sys.stderr)
         return 2
+    rerun = _rerun_targets(args, "replay")
     try:
         report = run_replay(
             ReplayConfig(
@@ -86,6 +116,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
                 mirror=args.mirror,
                 trace=args.trace,
                 duration_s=args.duration,
+                rerun=rerun,
             )
         )
     except (ReplayError, BvhError, KeyError) as exc:
@@ -121,6 +152,7 @@ def _walk_parser(sub: argparse._SubParsersAction) -> None:
         help="what the controller sees: the state estimator (default) or the simulator's state",
     )
     p.add_argument("--report", type=Path, help="write the report JSON here")
+    _add_rerun(p)
 
 
 def cmd_walk(args: argparse.Namespace) -> int:
@@ -137,6 +169,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         seed=args.seed,
         method=args.method,
         state_source=args.state_source,
+        rerun=_rerun_targets(args, "walk"),
     )
     try:
         check(cfg)
@@ -181,6 +214,8 @@ def _load_serve_config(args: argparse.Namespace):
             if k not in tknown:
                 raise ValueError(f"{args.config}: unknown key teleop.{k!r}")
         cfg = dataclasses.replace(cfg, **data, teleop=dataclasses.replace(TeleopConfig(), **teleop))
+    if args.rerun:
+        cfg.rerun = tuple(args.rerun)
     for name in ("robot", "backend", "mocap", "mocap_template", "host", "port", "status_port", "duration_s"):
         v = getattr(args, name)
         if v is not None:
@@ -203,6 +238,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"lta-console serve: {exc}", file=sys.stderr)
         return 2
+    _rerun_targets(args, "serve")  # checked here; the control process opens the stream
     token = args.token
     if cfg.host not in ("127.0.0.1", "localhost", "::1"):
         if token is None:
@@ -297,7 +333,15 @@ def main(argv: list[str] | None = None) -> int:
     s.add_argument(
         "--token", default=None, help="browsers must enter it to command (generated for remote hosts)"
     )
+    _add_rerun(s)
+    from app.dataset import commands as dataset_commands
+
+    dataset_commands.add_parsers(sub, _add_rerun)
     args = parser.parse_args(argv)
+    if args.command == "record":
+        return dataset_commands.cmd_record(args, _rerun_targets(args, "record"))
+    if args.command == "dataset":
+        return dataset_commands.cmd_dataset(args)
     handler = {"replay": cmd_replay, "robots": cmd_robots, "serve": cmd_serve, "walk": cmd_walk}[args.command]
     return handler(args)
 

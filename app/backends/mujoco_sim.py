@@ -42,6 +42,7 @@ _SHAPES = {
     mujoco.mjtGeom.mjGEOM_CYLINDER: "cylinder",
     mujoco.mjtGeom.mjGEOM_ELLIPSOID: "ellipsoid",
 }
+_OFF = (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION, mujoco.mjtRndFlag.mjRND_SKYBOX)
 _SIZE_DIMS = {"box": 3, "sphere": 1, "capsule": 2, "cylinder": 2, "ellipsoid": 3}
 
 
@@ -230,7 +231,24 @@ class MujocoSim:
         if renderer is None or (renderer.width, renderer.height) != (width, height):
             renderer = self._renderer = mujoco.Renderer(self.model, height, width)
         renderer.update_scene(self.data, camera=-1 if camera == "free" else camera)
+        # No shadows, reflections or skybox: 5-10x faster under software OpenGL (measured
+        # here at 256 x 192: 110-280 ms a frame with them, 13-34 ms without).
+        flags = renderer.scene.flags
+        for f in _OFF:
+            flags[f] = False
         return renderer.render()
+
+    def render_state(self) -> np.ndarray:
+        """A copy of MuJoCo's ``qpos``: all a :class:`~app.backends.mujoco_cameras.MujocoCameras`
+        in another process needs to render this instant."""
+        return self.data.qpos.copy()
+
+    @staticmethod
+    def camera_spec_of(desc: RobotDescription, cameras: tuple[str, ...], width: int, height: int):
+        """The picklable spec of ``desc``'s MJCF ``cameras`` for a rendering process."""
+        from app.backends.mujoco_cameras import MujocoCameraSpec
+
+        return MujocoCameraSpec(desc.mjcf_xml, tuple(cameras), width, height)
 
     # -- simulation-only ---------------------------------------------------------------------
     def scale_floor_friction(self, factor: float) -> None:
