@@ -112,9 +112,10 @@ class OperatorFrame:
         right_hand, left_hand: hand poses in the hip frame, or None if the
             source has no such hand (or no hips to refer it to).
         head_rotation: (3, 3) hip-frame <- head-frame rotation, or None.
-        right_flexion, left_flexion: (5,) mean flexion angle per digit in
-            radians (thumb..pinky), 0 = straight as in the skeleton's rest
-            pose, or None when the source has no finger data ("unknown").
+        right_flexion, left_flexion: (5,) signed flexion per digit (thumb..pinky),
+            dimensionless: 0 at the digit's open reference posture, 1 at its
+            closed (fist) one (``mocap_adapters.digit_flexion``), or None when
+            the source has no finger data ("unknown").
         valid: False when the source flagged the sample as malformed; the
             consumer must treat it as missing (hold / TS0 after a timeout).
     """

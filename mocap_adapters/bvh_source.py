@@ -19,12 +19,11 @@ With ``mirror=True`` the clip's left hand becomes the right (control) hand:
 right and left are swapped and both reflected across the sagittal plane,
 ``p -> M p`` and ``R -> M R M`` with ``M = diag(1, -1, 1)`` (same for the head).
 
-Finger flexion per digit (thumb..pinky, radians) is the mean over the digit's
-joints 1..3 (metacarpals excluded) of the angle of the joint's local rotation
-(the norm of its rotation vector), so it is 0 at the skeleton's rest pose
-whatever that rest pose is (e.g. the two Axis Studio thumb rest poses). It is
-unsigned: hyper-extension counts as flexion, and constant abduction offsets
-(Perception Neuron index/ring/pinky joint 1) add to it.
+Finger flexion per digit (thumb..pinky) is the signed position of the digit's
+joints 1..3 (metacarpals excluded) between its open (0) and closed (1)
+reference postures, :mod:`mocap_adapters.digit_flexion`: the defaults for the
+skeleton (measured Perception Neuron legacy postures; the rest pose elsewhere)
+or an operator's calibration (``references``).
 """
 
 from __future__ import annotations
@@ -39,6 +38,7 @@ from scipy.spatial.transform import Rotation
 
 from lta_control.types import HandPose, OperatorFrame
 from mocap_adapters.bvh import BvhClip, load_bvh
+from mocap_adapters.digit_flexion import FlexionModel, HandReference, default_references
 from mocap_adapters.skeleton import Side, SkeletonMap, map_skeleton
 
 __all__ = ["BvhReplaySource", "rotation_angle"]
@@ -94,7 +94,13 @@ class BvhReplaySource:
     are all None; use :func:`mocap_adapters.skeleton.check_drivable` to refuse it.
     """
 
-    def __init__(self, source: str | Path | BvhClip, *, mirror: bool = False) -> None:
+    def __init__(
+        self,
+        source: str | Path | BvhClip,
+        *,
+        mirror: bool = False,
+        references: dict[Side, HandReference | None] | None = None,
+    ) -> None:
         clip = source if isinstance(source, BvhClip) else load_bvh(source)
         if clip.n_frames == 0:
             raise ValueError(f"{clip.path}: the clip has 0 motion frames; nothing to replay")
@@ -128,7 +134,10 @@ class BvhReplaySource:
                     hands[side] = (p_hips_hand @ C.T * sk.unit_scale, C @ (R_hips_T @ R[:, k]) @ C.T)
             if sk.head is not None:
                 head = C @ (R_hips_T @ R[:, names.index(sk.head)]) @ C.T
-        flex: dict[Side, np.ndarray | None] = {s: self._flexion(s) for s in ("right", "left")}
+        if references is None:
+            references = default_references(clip, sk)
+        self.references: dict[Side, HandReference | None] = references
+        flex = self._flexion(references)
         if mirror:
             hands = {"right": _mirror_hand(hands["left"]), "left": _mirror_hand(hands["right"])}
             flex = {"right": flex["left"], "left": flex["right"]}
@@ -177,16 +186,14 @@ class BvhReplaySource:
         self._prev_list = [int(v) for v in self._prev_valid]
         self._next_list = [int(v) for v in self._next_valid]
 
-    def _flexion(self, side: Side) -> np.ndarray | None:
-        digits = self.skeleton.digits(side)
-        if digits is None:
-            return None
-        out = np.full((self.clip.n_frames, len(digits)), np.nan)
-        for d, joints in enumerate(digits):
-            if joints:
-                angles = [rotation_angle(self.clip.local_rotations(j)) for j in joints]
-                out[:, d] = np.mean(angles, axis=0)
-        return out
+    def _flexion(self, references: dict[Side, HandReference | None]) -> dict[Side, np.ndarray | None]:
+        joints = [j for r in references.values() if r is not None for d in r.digits if d for j in d.joints]
+        model = FlexionModel(joints, references)
+        if not joints:
+            return {s: None if references.get(s) is None else np.full((self.clip.n_frames, 5), np.nan)
+                    for s in ("right", "left")}  # fmt: skip
+        R = np.stack([self.clip.local_rotations(j) for j in joints], axis=1)
+        return model(R)
 
     # ---------------------------------------------------------------- queries
     @property

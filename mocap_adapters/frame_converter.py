@@ -10,8 +10,8 @@ vectorised Euler conversion, then chained.
 
 The conventions are BvhReplaySource's exactly (tested frame by frame against
 it): hand pose of the wrist joint relative to the hips in robot axes, finger
-flexion = mean rotation angle of joints 1..3 of each digit, ``mirror`` swaps and
-reflects the hands.
+flexion by the same :class:`~mocap_adapters.digit_flexion.FlexionModel` (defaults
+or an operator's calibration), ``mirror`` swaps and reflects the hands.
 """
 
 from __future__ import annotations
@@ -20,7 +20,8 @@ import numpy as np
 
 from lta_control.types import HandPose, OperatorFrame
 from mocap_adapters.bvh import BvhClip
-from mocap_adapters.skeleton import SkeletonMap, map_skeleton
+from mocap_adapters.digit_flexion import FlexionModel, HandReference, default_references
+from mocap_adapters.skeleton import Side, SkeletonMap, map_skeleton
 
 __all__ = ["FrameConverter"]
 
@@ -47,34 +48,40 @@ def _euler(order: str, deg: np.ndarray) -> np.ndarray:
     return R if R is not None else np.broadcast_to(np.eye(3), (k, 3, 3)).copy()
 
 
-def _angle(R: np.ndarray) -> np.ndarray:
-    """Rotation angle in [0, π] of (K, 3, 3) matrices."""
-    cos = (np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0
-    ax = np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], -1)
-    return np.arctan2(np.sqrt(np.einsum("ki,ki->k", ax, ax)) / 2.0, cos)
-
-
 class FrameConverter:
     """Convert channel rows of a fixed skeleton (the *template*) to operator frames.
 
     Args:
         template: a BVH clip whose HIERARCHY matches the stream (its frames are not used).
         mirror: the left hand is the control hand (as ``BvhReplaySource(mirror=True)``).
+        references: the digits' open/closed references per physical side (a calibration);
+            None: :func:`~mocap_adapters.digit_flexion.default_references`.
 
     Raises:
         ValueError: a joint has rotation channels that are not three Euler angles.
     """
 
-    def __init__(self, template: BvhClip, *, mirror: bool = False) -> None:
+    def __init__(
+        self,
+        template: BvhClip,
+        *,
+        mirror: bool = False,
+        references: dict[Side, HandReference | None] | None = None,
+    ) -> None:
         self.template = template
         self.mirror = mirror
         sk: SkeletonMap = map_skeleton(template)
         self.skeleton = sk
         self.n_channels = template.n_channels
         names = template.joint_names
-        digits = {s: sk.digits(s) for s in ("right", "left")}
+        if references is None:
+            references = default_references(template, sk)
+        self.references = references
         targets = [x for x in (sk.hips, sk.right_hand, sk.left_hand, sk.head) if x is not None]
-        fingers = [j for s in ("right", "left") for d in (digits[s] or ()) for j in d]
+        fingers = [j for r in references.values() if r is not None for d in r.digits if d for j in d.joints]
+        unknown = sorted(set(fingers) - set(names))
+        if unknown:
+            raise ValueError(f"{template.path}: the flexion references name joints it lacks: {unknown}")
         chain: set[int] = set()  # joints whose world pose is needed
         for n in targets:
             i = names.index(n)
@@ -108,23 +115,9 @@ class FrameConverter:
         self._offsets = np.array([template.joints[j].offset for j in self._order], dtype=float)
         self._fk = [(slot[j], slot.get(template.joints[j].parent, -1)) for j in self._order if j in chain]
         self._slot = {names[j]: k for k, j in enumerate(self._order)}
-        # Flexion: every finger joint's angle in one call, then a per-digit mean as a
-        # (5, n_finger_joints) averaging matrix per hand (NaN row: the skeleton lacks the digit).
+        # Flexion: every finger joint's local rotation into one FlexionModel call.
         self._finger_slots = np.array([self._slot[j] for j in fingers], dtype=int)
-        self._flex_mean: dict[str, np.ndarray | None] = {}
-        col = 0
-        for side in ("right", "left"):
-            if digits[side] is None:
-                self._flex_mean[side] = None
-                continue
-            W = np.zeros((len(digits[side]), len(fingers)))
-            for d, js in enumerate(digits[side]):
-                if js:
-                    W[d, col : col + len(js)] = 1.0 / len(js)
-                else:
-                    W[d, :] = np.nan
-                col += len(js)
-            self._flex_mean[side] = W
+        self._flexion = FlexionModel(fingers, references)
 
     def convert(self, row: np.ndarray, t: float, valid: bool = True) -> OperatorFrame:
         """The operator frame of one channel row (length :attr:`n_channels`, file units, degrees)."""
@@ -158,8 +151,10 @@ class FrameConverter:
                     hands[side] = HandPose(position=p, rotation=C @ RhT @ R[i] @ C.T)
             if sk.head is not None:
                 head = C @ RhT @ R[self._slot[sk.head]] @ C.T
-        angles = _angle(R_loc[self._finger_slots]) if self._finger_slots.size else np.zeros(0)
-        flex = {side: None if W is None else W @ angles for side, W in self._flex_mean.items()}
+        if self._finger_slots.size:
+            flex = self._flexion(R_loc[self._finger_slots])
+        else:
+            flex = {s: None for s in ("right", "left")}
         if self.mirror:
             hands = {
                 "right": None if hands["left"] is None else _mirror(hands["left"]),

@@ -12,10 +12,10 @@ import numpy as np
 
 from lta_control.types import Code, HandPose, OperatorFrame, code
 
-#: Flexion (rad) written for a closed / open digit: well past the decoder's
-#: close (0.9, thumb 0.6) and open (0.5, thumb 0.3) thresholds.
-CLOSED_RAD = np.array([1.0, 1.4, 1.4, 1.4, 1.4])
-OPEN_RAD = 0.05
+#: Flexion written for a closed / open digit: the closed (1) and open (0) reference
+#: postures of the flexion coordinate (lta_control.teleop.hand_code).
+CLOSED = np.ones(5)
+OPEN = 0.0
 
 #: Default right-hand position in the hip frame (m): forward, right, above the hips.
 RIGHT_HOME = np.array([0.30, -0.20, 0.15])
@@ -23,8 +23,8 @@ LEFT_HOME = np.array([0.30, 0.20, 0.15])
 
 
 def flexion_of(c: Code) -> np.ndarray:
-    """Per-digit flexion (rad) that decodes to code ``c``."""
-    return np.where(np.asarray(c, dtype=bool), CLOSED_RAD, OPEN_RAD)
+    """Per-digit flexion (0 open .. 1 closed) that decodes to code ``c``."""
+    return np.where(np.asarray(c, dtype=bool), CLOSED, OPEN)
 
 
 class VirtualHands:

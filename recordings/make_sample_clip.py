@@ -21,12 +21,14 @@ applied in hip-frame axes: ``R = Rz(dyaw) @ Ry(dpitch) @ Rx(droll) @ R_start``.
 Offsets are relative to the hand pose at the start of their segment, so a
 segment that does not come back (TS2b) moves every later segment forward too.
 
-Finger codes are 5 digits thumb..pinky, 1 = closed: every finger joint 1..3 of
-a digit is turned by the same angle (open ``FINGER_OPEN_DEG``, closed
-``FINGER_CLOSED_DEG``, thumb ``THUMB_CLOSED_DEG``) about the axis the real
-Axis Neuron files use (fingers: local Z, negative on the left hand; thumb:
-local Y, positive on the left hand; the right hand mirrored), ramping over
-``RAMP_S`` after each segment change.
+Finger codes are 5 digits thumb..pinky, 1 = closed. Each digit's joints 1..3
+move between an open and a fist posture like those measured on a real Axis
+Neuron operator (issue 12; ``FINGER_OPEN_YXZ_DEG`` / ``FINGER_FIST_YXZ_DEG``,
+left hand, the right hand mirrored: Y and Z negated), the Euler angles blended
+by a smoothstep over ``RAMP_S`` after each segment change. As on the real suit
+the open thumb is far from the skeleton's rest pose (and its distal joint
+straightens in a fist), and the index/ring/pinky joints 1 keep a constant splay,
+so a decoder that measures the angle from the rest pose misreads this clip.
 """
 
 from __future__ import annotations
@@ -74,9 +76,23 @@ MAX_LEAN_RAD = np.deg2rad(45.0)
 SPINE_LEAN_WEIGHTS = (0.4, 0.3, 0.2, 0.1)  # share of the lean taken by Spine, Spine1, Spine2, Spine3
 SHOULDER_PROTRACTION = 0.5  # shoulders turn forward (about local Y) by this fraction of the lean
 
-FINGER_OPEN_DEG = 5.0
-FINGER_CLOSED_DEG = 80.0
-THUMB_CLOSED_DEG = 60.0  # > 51.6 deg so that "closed" reads > 0.9 rad
+#: Left hand, per digit, joints 1..3: (Y, X, Z) degrees. Thumb, index and pinky as measured
+#: (issue 12); middle and ring between them; a constant splay (Y) on joint 1 and slightly
+#: different open angles per finger, as in the real recordings.
+FINGER_OPEN_YXZ_DEG: dict[str, tuple[tuple[float, float, float], ...]] = {
+    "Thumb": ((-52.3, 0.0, -34.6), (-13.4, 0.0, 9.8), (74.6, 0.0, 0.0)),
+    "Index": ((-10.0, 0.0, 2.0), (0.0, 0.0, 4.0), (0.0, 0.0, 2.0)),
+    "Middle": ((0.0, 0.0, 6.0), (0.0, 0.0, 4.0), (0.0, 0.0, 3.0)),
+    "Ring": ((10.0, 0.0, 8.0), (0.0, 0.0, 5.0), (0.0, 0.0, 4.0)),
+    "Pinky": ((18.0, 0.0, 10.0), (0.0, 0.0, 6.0), (0.0, 0.0, 4.0)),
+}
+FINGER_FIST_YXZ_DEG: dict[str, tuple[tuple[float, float, float], ...]] = {
+    "Thumb": ((-35.7, 0.0, -31.4), (19.9, 0.0, 13.0), (47.3, 0.0, 0.0)),
+    "Index": ((-10.0, 0.0, -63.0), (0.0, 0.0, -63.0), (0.0, 0.0, -60.0)),
+    "Middle": ((0.0, 0.0, -78.0), (0.0, 0.0, -82.0), (0.0, 0.0, -75.0)),
+    "Ring": ((10.0, 0.0, -95.0), (0.0, 0.0, -98.0), (0.0, 0.0, -90.0)),
+    "Pinky": ((18.0, 0.0, -113.0), (0.0, 0.0, -110.0), (0.0, 0.0, -100.0)),
+}
 RAMP_S = 0.3
 
 # segment amplitudes (m, rad)
@@ -190,8 +206,8 @@ class SampleClip:
     right_rotation: np.ndarray  # (F, 3, 3)
     left_position: np.ndarray  # (F, 3)
     left_rotation: np.ndarray  # (F, 3, 3)
-    right_flexion_deg: np.ndarray  # (F, 5) per-joint angle of each digit
-    left_flexion_deg: np.ndarray  # (F, 5)
+    right_closure: np.ndarray  # (F, 5) 0 = open posture .. 1 = fist posture, per digit
+    left_closure: np.ndarray  # (F, 5)
     lean_rad: np.ndarray  # (F,) forward torso lean
     root_position_cm: np.ndarray  # (F, 3)
     rotations_yxz_deg: np.ndarray  # (F, 59, 3)
@@ -361,17 +377,15 @@ def build_sample_clip() -> SampleClip:
     flex = {}
     codes_by_side = {"Right": [s.right_code for s in SEGMENTS], "Left": [s.left_code for s in SEGMENTS]}
     for side, codes in codes_by_side.items():
-        closed = np.array([THUMB_CLOSED_DEG] + [FINGER_CLOSED_DEG] * 4)
-        deg = FINGER_OPEN_DEG + _code_ramp(t, starts, codes) * (closed - FINGER_OPEN_DEG)
-        flex[side] = deg
-        sign = 1.0 if side == "Right" else -1.0
+        closure = _code_ramp(t, starts, codes)
+        flex[side] = closure
+        mirror = np.array([-1.0, 1.0, -1.0]) if side == "Right" else np.ones(3)  # Y, X, Z
         for d, digit in enumerate(_DIGITS):
             for k in (1, 2, 3):
                 j = PN_LEGACY_JOINT_NAMES.index(f"{side}Hand{digit}{k}")
-                if digit == "Thumb":
-                    rot[:, j, 0] = -sign * deg[:, d]  # about local Y
-                else:
-                    rot[:, j, 2] = sign * deg[:, d]  # about local Z
+                a = np.array(FINGER_OPEN_YXZ_DEG[digit][k - 1]) * mirror
+                b = np.array(FINGER_FIST_YXZ_DEG[digit][k - 1]) * mirror
+                rot[:, j] = a + closure[:, d, None] * (b - a)
 
     # hips: still, with a slight sway
     root = np.zeros((n, 3))
@@ -386,8 +400,8 @@ def build_sample_clip() -> SampleClip:
         right_rotation=R_right,
         left_position=p_left,
         left_rotation=R_left,
-        right_flexion_deg=flex["Right"],
-        left_flexion_deg=flex["Left"],
+        right_closure=flex["Right"],
+        left_closure=flex["Left"],
         lean_rad=lean,
         root_position_cm=root,
         rotations_yxz_deg=rot,

@@ -1,7 +1,10 @@
 """Hand postures → teleoperation strategy (thesis Table 3.1).
 
-A hand's posture is a 5-digit code (thumb..pinky), 0 = open, 1 = closed. Flexion
-angles are turned into digits with hysteresis (:class:`DigitDecoder`); the pair
+A hand's posture is a 5-digit code (thumb..pinky), 0 = open, 1 = closed. Each
+digit's flexion is a signed coordinate between that digit's open (0) and closed (1)
+reference postures (the source computes it: ``mocap_adapters.digit_flexion``,
+from measured Perception Neuron postures or an operator's calibration); it is
+turned into a digit with hysteresis (:class:`DigitDecoder`); the pair
 (left, right) is looked up in :data:`STRATEGY_CODES`; a posture must hold for a
 debounce time before it takes effect (:class:`StrategySelector`). Any posture not
 in the table, missing finger data or a stale stream means TS0.
@@ -25,8 +28,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lta_control.errors import LtaError
 from lta_control.teleop.strategy_id import StrategyId
-from lta_control.types import Code, code
+from lta_control.types import DIGITS, Code, code
 
 #: (left, right) -> strategy name. Thesis Table 3.1 (+ TS3b filled, see module docstring).
 S = StrategyId
@@ -71,24 +75,47 @@ def lookup(left: Code | None, right: Code | None) -> Selection:
     return Selection("TS0")
 
 
+#: Default hysteresis on the flexion coordinate (0 = open reference, 1 = closed), thumb..pinky.
+CLOSE_ABOVE: tuple[float, ...] = (0.65,) * 5
+OPEN_BELOW: tuple[float, ...] = (0.35,) * 5
+
+
+class ThresholdError(LtaError, ValueError):
+    """Hysteresis thresholds that cannot work (the message names the digit)."""
+
+
+def check_thresholds(close_above: tuple[float, ...], open_below: tuple[float, ...]) -> None:
+    """Raise :class:`ThresholdError` unless there are 5 finite pairs with open_below < close_above."""
+    if len(close_above) != 5 or len(open_below) != 5:
+        n = (len(close_above), len(open_below))
+        raise ThresholdError(f"need 5 thresholds (thumb..pinky), got {n[0]} and {n[1]}")
+    for name, c, o in zip(DIGITS, close_above, open_below, strict=True):
+        if not (math.isfinite(c) and math.isfinite(o) and o < c):
+            raise ThresholdError(f"{name}: open_below {o} must be finite and below close_above {c}")
+
+
 @dataclass
 class DigitDecoder:
-    """Flexion (rad) -> open/closed per digit with hysteresis.
+    """Flexion (0 = open reference, 1 = closed) -> open/closed per digit with hysteresis.
 
-    A digit closes when its flexion exceeds ``close_rad`` and opens again only
-    below ``open_rad``; in between it keeps its state. The thumb flexes less
-    than the fingers, hence its own thresholds.
+    Digit ``i`` closes when its flexion exceeds ``close_above[i]`` and opens again
+    only below ``open_below[i]``; in between it keeps its state. An operator's
+    calibration sets per-digit values (:meth:`set_thresholds`).
     """
 
-    close_rad: float = 0.9
-    open_rad: float = 0.5
-    thumb_close_rad: float = 0.6
-    thumb_open_rad: float = 0.3
+    close_above: tuple[float, ...] = CLOSE_ABOVE
+    open_below: tuple[float, ...] = OPEN_BELOW
     state: np.ndarray = field(default_factory=lambda: np.zeros(5, dtype=np.int8))
 
     def __post_init__(self) -> None:
-        self._close = [self.thumb_close_rad] + [self.close_rad] * 4
-        self._open = [self.thumb_open_rad] + [self.open_rad] * 4
+        self.set_thresholds(self.close_above, self.open_below)
+
+    def set_thresholds(self, close_above: tuple[float, ...], open_below: tuple[float, ...]) -> None:
+        """Per-digit hysteresis (thumb..pinky); raises :class:`ThresholdError` if unusable."""
+        close, open_ = tuple(float(x) for x in close_above), tuple(float(x) for x in open_below)
+        check_thresholds(close, open_)
+        self.close_above, self.open_below = close, open_
+        self._close, self._open = list(close), list(open_)
 
     def update(self, flexion: np.ndarray | None) -> Code | None:
         if flexion is None:

@@ -203,14 +203,14 @@ def test_flexion_is_independent_of_the_thumb_rest_pose(tmp_path: Path) -> None:
 
 
 def test_pn_finger_flexion_ring_pinky_vs_index_middle(pn_source: BvhReplaySource) -> None:
-    flex = np.array([f.left_flexion for f in pn_source])  # (F, 5) thumb..pinky
+    flex = np.array([f.left_flexion for f in pn_source])  # (F, 5) thumb..pinky, 0 open .. 1 fist
     seg = flex[450:650]
     ring_pinky, index_middle = seg[:, 3:5].mean(axis=1), seg[:, 1:3].mean(axis=1)
-    # measured: ring 1.32, pinky 1.33, index 0.57, middle 0.08 rad (mean); per-frame gap >= 0.40 rad
-    assert ring_pinky.mean() > 1.2 and index_middle.mean() < 0.4
-    assert np.all(ring_pinky - index_middle > 0.3)
-    mid = flex[750:880]  # middle + ring curled (measured 1.35, 1.54 vs index 0.47, pinky 0.47)
-    assert mid[:, 2:4].mean() > mid[:, [1, 4]].mean() + 0.7
+    # measured: ring 0.78, pinky 0.67, index 0.53, middle 0.03 (mean); per-frame gap >= 0.07
+    assert ring_pinky.mean() > 0.65 and index_middle.mean() < 0.35
+    assert np.all(ring_pinky - index_middle > 0.05)
+    mid = flex[750:880]  # middle + ring curled (measured 0.97, 0.91 vs index -0.32, pinky 0.23)
+    assert mid[:, 2:4].mean() > mid[:, [1, 4]].mean() + 0.8
     right = np.array([f.right_flexion for f in pn_source])
     assert np.ptp(right, axis=0).max() < 1e-12  # static right hand
 
@@ -541,8 +541,20 @@ def test_sample_clip_finger_codes_decode_mid_segment(generated) -> None:
         f = src.frame_at(start + seg.duration_s / 2)
         for code, flex in ((seg.right_code, f.right_flexion), (seg.left_code, f.left_flexion)):
             closed = np.array([c == "1" for c in code])
-            assert np.all(flex[closed] > 0.9), (seg.name, code, flex)
-            assert np.all(flex[~closed] < 0.3), (seg.name, code, flex)
+            assert np.all(flex[closed] > 0.8), (seg.name, code, flex)
+            assert np.all(flex[~closed] < 0.2), (seg.name, code, flex)
+
+
+def test_sample_clip_thumb_is_far_from_the_rest_pose_like_the_real_suit(generated) -> None:
+    """The clip's fingers move like the measured ones, not away from the rest pose: the
+    rest-pose angle of the left thumb is larger open (TS0) than closed (TS2a)."""
+    gen, clip, _, src = generated
+    starts = dict(zip([s.name for s in gen.SEGMENTS], clip.segment_starts, strict=True))
+    k_open, k_fist = (round((starts[n] + 1.0) / src.frame_time) for n in ("TS1a", "TS2a"))
+    names = [f"LeftHandThumb{k}" for k in (1, 2, 3)]
+    rest = [rotation_angle(src.clip.local_rotations(j)) for j in names]
+    angle = [np.mean([a[k] for a in rest]) for k in (k_open, k_fist)]
+    assert angle[0] > angle[1] > 0.5
 
 
 def test_committed_sample_clip_is_up_to_date(generated) -> None:

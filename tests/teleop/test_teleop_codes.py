@@ -14,6 +14,7 @@ from lta_control.teleop.hand_code import (
     DigitDecoder,
     Selection,
     StrategySelector,
+    ThresholdError,
     code,
     lookup,
 )
@@ -94,22 +95,28 @@ def test_code_rejects_malformed_strings(bad):
 # -- DigitDecoder ------------------------------------------------------------------------------
 
 
-def test_digit_decoder_hysteresis_fingers():
-    dec = DigitDecoder()  # fingers: close > 0.9, open < 0.5
+def test_digit_decoder_hysteresis_on_the_flexion_coordinate():
+    dec = DigitDecoder()  # every digit: close above 0.65, open below 0.35 (0 open .. 1 closed)
     f = lambda v: np.array([0.0, v, v, v, v])  # noqa: E731
-    assert dec.update(f(0.7)) == (0, 0, 0, 0, 0)  # between thresholds, starting open: stays open
-    assert dec.update(f(0.95)) == (0, 1, 1, 1, 1)
-    assert dec.update(f(0.7)) == (0, 1, 1, 1, 1)  # between thresholds, closed: stays closed
-    assert dec.update(f(0.51)) == (0, 1, 1, 1, 1)
-    assert dec.update(f(0.49)) == (0, 0, 0, 0, 0)
-    assert dec.update(f(0.89)) == (0, 0, 0, 0, 0)
+    assert dec.update(f(0.5)) == (0, 0, 0, 0, 0)  # between thresholds, starting open: stays open
+    assert dec.update(f(0.66)) == (0, 1, 1, 1, 1)
+    assert dec.update(f(0.5)) == (0, 1, 1, 1, 1)  # between thresholds, closed: stays closed
+    assert dec.update(f(0.36)) == (0, 1, 1, 1, 1)
+    assert dec.update(f(0.34)) == (0, 0, 0, 0, 0)
+    assert dec.update(f(0.64)) == (0, 0, 0, 0, 0)
+    assert dec.update(f(-0.5)) == (0, 0, 0, 0, 0)  # more open than the open reference
 
 
-def test_digit_decoder_hysteresis_thumb_has_own_thresholds():
-    dec = DigitDecoder()  # thumb: close > 0.6, open < 0.3
-    assert dec.update(np.array([0.65, 0.65, 0, 0, 0])) == (1, 0, 0, 0, 0)  # 0.65 closes the thumb only
-    assert dec.update(np.array([0.45, 0.0, 0, 0, 0])) == (1, 0, 0, 0, 0)
-    assert dec.update(np.array([0.25, 0.0, 0, 0, 0])) == (0, 0, 0, 0, 0)
+def test_digit_decoder_per_digit_thresholds_from_a_calibration():
+    dec = DigitDecoder()
+    dec.set_thresholds((0.8, 0.6, 0.6, 0.6, 0.6), (0.5, 0.4, 0.4, 0.4, 0.4))
+    assert dec.update(np.array([0.7, 0.7, 0, 0, 0])) == (0, 1, 0, 0, 0)  # 0.7 closes the index only
+    assert dec.update(np.array([0.9, 0.45, 0, 0, 0])) == (1, 1, 0, 0, 0)
+    assert dec.update(np.array([0.55, 0.35, 0, 0, 0])) == (1, 0, 0, 0, 0)
+    with pytest.raises(ThresholdError, match="ring"):
+        dec.set_thresholds((0.6,) * 5, (0.4, 0.4, 0.4, 0.7, 0.4))
+    with pytest.raises(ThresholdError, match="5 thresholds"):
+        DigitDecoder(close_above=(0.6,) * 4)
 
 
 def test_digit_decoder_missing_or_invalid_is_none_and_keeps_state():
