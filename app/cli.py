@@ -5,6 +5,8 @@ Subcommands:
     robots            list the robots in the registry
     walk              walk the simulated robot headless (gait scheduler, estimator, metrics)
     serve             start the operator console: MuJoCo in real time, browser UI, prints the URL
+    calibrate         record an operator's open hands and fists, write a calibration TOML
+    mocap-serve       stream a BVH file like the Axis software (TCP server / UDP sender)
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ def _replay_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--duration", type=float, help="stop after this many simulated seconds (default: clip + 1 s)"
     )
+    p.add_argument("--calibration", type=Path, help="operator calibration TOML (lta-console calibrate)")
     p.add_argument(
         "--controller",
         choices=("wbc", "direct"),
@@ -86,6 +89,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
                 mirror=args.mirror,
                 trace=args.trace,
                 duration_s=args.duration,
+                calibration=args.calibration,
             )
         )
     except (ReplayError, BvhError, KeyError) as exc:
@@ -260,6 +264,33 @@ def cmd_serve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _calibrate_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("calibrate", help="record open hands and fists, write an operator calibration TOML")
+    p.add_argument(
+        "--mocap", required=True, help="replay:FILE.bvh | axis:HOST:PORT (timed prompts, 3 s each)"
+    )
+    p.add_argument("--open", dest="open_w", help="A:B seconds of the clip where both hands are open")
+    p.add_argument("--fist", dest="fist_w", help="C:D seconds of the clip where both hands are fists")
+    p.add_argument("--out", type=Path, required=True, help="calibration TOML to write")
+    p.add_argument(
+        "--mocap-template", dest="mocap_template", type=Path, help="live: the avatar's BVH hierarchy"
+    )
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from app.calibrate import run, summary
+    from app.calibration import CalibrationError
+
+    try:
+        cal = run(args.mocap, args.open_w, args.fist_w, args.out, args.mocap_template)
+    except CalibrationError as exc:
+        print(f"lta-console calibrate: {exc}", file=sys.stderr)
+        return 2
+    print(summary(cal))
+    print(f"wrote {args.out}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="lta-console", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -267,6 +298,7 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     _replay_parser(sub)
     _walk_parser(sub)
+    _calibrate_parser(sub)
     sub.add_parser("robots", help="list the robots in the registry")
     s = sub.add_parser("serve", help="start the operator console (MuJoCo in real time + browser UI)")
     s.add_argument("--robot", default=None, help=f"one of {registry.names()} (default {registry.DEFAULT})")
@@ -298,7 +330,13 @@ def main(argv: list[str] | None = None) -> int:
         "--token", default=None, help="browsers must enter it to command (generated for remote hosts)"
     )
     args = parser.parse_args(argv)
-    handler = {"replay": cmd_replay, "robots": cmd_robots, "serve": cmd_serve, "walk": cmd_walk}[args.command]
+    handler = {
+        "replay": cmd_replay,
+        "robots": cmd_robots,
+        "serve": cmd_serve,
+        "walk": cmd_walk,
+        "calibrate": cmd_calibrate,
+    }[args.command]
     return handler(args)
 
 

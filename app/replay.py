@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from app.backends.mujoco_sim import MujocoSim
+from app.calibration import CalibrationError, apply_thresholds, check_skeleton, load_calibration
 from app.loop.clocks import SimClock
 from app.loop.runner import ControlLoop, TickRecord
 from app.metrics import TickInfo
@@ -48,6 +49,8 @@ class ReplayConfig:
     clip ends (the robot holds in TS0). duration_s: stop early (None = clip + tail).
     metrics_process: compute the report metrics in a worker process beside the loop
     (see app.metrics_worker); False computes them in this process.
+    calibration: an operator calibration TOML (``lta-console calibrate``): the digits'
+    references and hysteresis; None: the skeleton's defaults.
     """
 
     clip: Path
@@ -60,6 +63,7 @@ class ReplayConfig:
     duration_s: float | None = None
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
     metrics_process: bool = True
+    calibration: Path | None = None
 
 
 def _strategies(transitions: list[tuple[str, float]], t_end: float) -> list[dict]:
@@ -141,9 +145,18 @@ def run_replay(
     reason = check_drivable(clip, mirror=cfg.mirror)
     if reason is not None:
         raise ReplayError(reason)
-    clip_source = BvhReplaySource(clip, mirror=cfg.mirror)
+    cal = None
+    if cfg.calibration is not None:
+        try:
+            cal = load_calibration(cfg.calibration)
+            check_skeleton(cal, clip, str(cfg.clip))
+        except CalibrationError as exc:
+            raise ReplayError(str(exc)) from exc
+    clip_source = BvhReplaySource(clip, mirror=cfg.mirror, references=None if cal is None else cal.references)
     desc = registry.get(cfg.robot)
     ctl = (TeleopController if cfg.controller == "wbc" else DirectController)(desc, cfg.teleop)
+    if cal is not None:
+        apply_thresholds(cal, ctl.selector.left, ctl.selector.right, cfg.mirror)
     q0 = ctl.frames.home_q()
     sim = MujocoSim(desc, np.concatenate([q0[:7], ctl.frames.joints_of(q0)]))
     dt = cfg.teleop.dt
@@ -189,4 +202,6 @@ def run_replay(
             "dropouts": _count_dropouts(valid, dt, cfg.teleop.stream_timeout_s),
         },
     }
+    if cal is not None:
+        report["calibration"] = str(cfg.calibration)
     return report

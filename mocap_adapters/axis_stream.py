@@ -26,6 +26,7 @@ import socket
 import struct
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -196,6 +197,9 @@ class AxisLiveSource:
         self.invalid_frames = 0
         self.reconnects = 0
         self.last_error: str | None = None
+        #: Called with every fitted channel row (file units, degrees) on the receive thread,
+        #: e.g. by ``lta-console calibrate`` to record the operator; None: not called.
+        self.row_sink: Callable[[np.ndarray], None] | None = None
         self._stop = threading.Event()
         self._sock: socket.socket | None = None
         self._thread = threading.Thread(target=self._run, name="axis-live", daemon=True)
@@ -285,6 +289,9 @@ class AxisLiveSource:
             return
         self.frames += 1
         self._latest = (now, frame)
+        sink = self.row_sink
+        if sink is not None:
+            sink(row)
 
 
 def restamp(frame: OperatorFrame, t: float) -> OperatorFrame:

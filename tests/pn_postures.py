@@ -68,3 +68,51 @@ def posture_row(template: BvhClip, left: str, right: str, jitter_deg: float = 0.
                 pose = pose + rng.uniform(-jitter_deg, jitter_deg, pose.shape) * (pose != 0)
             set_digit(row, template, side, digit, pose)
     return row
+
+
+def operator(thumb_reach: float = 1.0, finger_reach: float = 1.0, offset_deg: float = 0.0, seed: int = 0):
+    """(open, fist) postures of a synthetic operator: the measured ones, the fist reached only
+    ``thumb_reach`` / ``finger_reach`` of the way, every angle shifted by up to ``offset_deg``."""
+    rng = np.random.default_rng(seed)
+    open_, fist = {}, {}
+    for d in DIGIT_NAMES:
+        o, f = np.array(OPEN[d], dtype=float), np.array(FIST[d], dtype=float)
+        reach = thumb_reach if d == "Thumb" else finger_reach
+        shift = rng.uniform(-offset_deg, offset_deg, o.shape) * (o != 0)
+        open_[d], fist[d] = o + shift, o + reach * (f - o) + shift
+    return open_, fist
+
+
+def session_rows(
+    template: BvhClip,
+    segments: list[tuple[str, str, float]],
+    postures=None,
+    fps: float = 125.0,
+    ramp_s: float = 0.12,
+    noise_deg: float = 0.5,
+    seed: int = 0,
+) -> np.ndarray:
+    """Rows of an operator holding each (left code, right code, seconds) in turn, each digit
+    moving between its open and fist posture over ``ramp_s`` (linear in the angles), with
+    per-frame noise; arms at rest, hips at 93 cm."""
+    open_, fist = postures if postures is not None else (OPEN, FIST)
+    rng = np.random.default_rng(seed)
+    target = {"Left": [], "Right": []}
+    for left, right, dur in segments:
+        n = round(dur * fps)
+        for side, c in (("Left", left), ("Right", right)):
+            target[side] += [[float(b) for b in c]] * n
+    rows = np.zeros((len(target["Left"]), template.n_channels))
+    rows[:, 1] = 93.0
+    k = max(1, round(ramp_s * fps))
+    kernel = np.ones(k) / k
+    for side in ("Left", "Right"):
+        code = np.array(target[side])  # (F, 5) 0/1
+        pad = np.vstack([np.repeat(code[:1], k - 1, axis=0), code])
+        closure = np.stack([np.convolve(pad[:, d], kernel, mode="valid") for d in range(5)], 1)
+        for d, digit in enumerate(DIGIT_NAMES):
+            o, f = np.array(open_[digit]), np.array(fist[digit])
+            for i in range(len(rows)):
+                pose = o + closure[i, d] * (f - o) + rng.normal(0.0, noise_deg, o.shape) * (o != 0)
+                set_digit(rows[i], template, side, digit, pose)
+    return rows
