@@ -74,7 +74,8 @@ def test_calibration_reads_the_operators_open_hand_as_0_and_fist_as_1(calibrated
     for side in ("left", "right"):
         assert np.all(np.abs(cal.open_flexion[side][:, 0]) < 0.05)
         assert np.all(np.abs(cal.fist_flexion[side][:, 0] - 1.0) < 0.05)
-        assert all(0.2 <= o < 0.5 < c <= 0.8 for o, c in zip(cal.open_below[side], cal.close_above[side]))
+        bands = zip(cal.open_below[side], cal.close_above[side], strict=True)
+        assert all(0.2 <= o < 0.5 < c <= 0.8 for o, c in bands)
     # a fresh operator frame in the fist posture: defaults miss the weak thumb, the calibration reads it
     rows = session_rows(template, [("11111", "11111", 0.2)], WEAK, FPS, noise_deg=0.0)
     clip = pn_clip(rows[-1:])
