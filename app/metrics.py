@@ -176,6 +176,10 @@ class ReplayMetrics:
     fell_at: float | None = None
     position_violations: int = 0
     velocity_violations: int = 0
+    #: A joint counts as beyond its position limit only past this (rad or m): a joint held on
+    #: its limit (the simulator overshoots by ~1e-9) is not a violation.
+    position_tolerance: float = 1e-4
+    position_max_excess: float = 0.0
     ee_err: list[float] = field(default_factory=list)
     tick_us: list[float] = field(default_factory=list)
     qp_us: list[float] = field(default_factory=list)
@@ -229,7 +233,13 @@ class ReplayMetrics:
         ):
             self.fell, self.fell_at = True, t
         qj = q_desc[7:]
-        self.position_violations += int(np.count_nonzero((qj < self.lower) | (qj > self.upper)))
+        excess = max(float(np.max(self.lower - qj)), float(np.max(qj - self.upper)))
+        if excess > self.position_max_excess:
+            self.position_max_excess = excess
+        if excess > self.position_tolerance:
+            tol = self.position_tolerance
+            beyond = (qj < self.lower - tol) | (qj > self.upper + tol)
+            self.position_violations += int(np.count_nonzero(beyond))
         self.velocity_violations += int(np.count_nonzero(np.abs(dq_joints) > self.velocity))
         self.tick_us.append(info.tick_us)
         if info.qp_us > 0:
@@ -314,6 +324,8 @@ class ReplayMetrics:
             "joint_limit_violations": self.position_violations + self.velocity_violations,
             "joint_position_limit_violations": self.position_violations,
             "joint_velocity_limit_violations": self.velocity_violations,
+            "joint_position_limit_tolerance": self.position_tolerance,
+            "joint_position_limit_max_excess": self.position_max_excess,
             "ee_tracking_error_mm": {"median": ee["median"], "max": ee["max"]},
             "stance_foot_drift_mm": {
                 "max": self.stance_drift_max,

@@ -34,7 +34,9 @@ Z1_HOME = {
     "joint6": 0.0,
     GRIPPER: -0.1,
 }
-Z1_GRIPPER_OPEN, Z1_GRIPPER_CLOSED = -1.0, 0.0  # rad; 0 = jaws closed (upper limit), negative opens
+# rad; 0 = jaws closed (the joint's upper limit), negative opens. "Closed" is commanded 5 mrad
+# inside the limit: a set-point on the hard limit made the simulator sit 3e-9 rad past it.
+Z1_GRIPPER_OPEN, Z1_GRIPPER_CLOSED = -1.0, -0.005
 
 
 def unitree_leg_home(thigh: float = 0.8, calf: float = -1.5) -> dict[str, float]:

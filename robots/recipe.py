@@ -179,9 +179,22 @@ def home_base_height(
     return float(-min(z) + radius - HOME_PRELOAD_M)
 
 
+#: Gripper set-points must lie this far (rad or m) inside the joint's range: a set-point on a
+#: hard limit has the PD (and the simulator) sit on it and a hair past it.
+GRIPPER_LIMIT_MARGIN = 1e-3
+
+
 def build(recipe: RobotRecipe) -> RobotDescription:
     urdf, foot_frames, centres, radius = process_urdf(recipe)
     specs = joint_specs(recipe, urdf)
+    if recipe.gripper_joint is not None:
+        g = next(s for s in specs if s.name == recipe.gripper_joint)
+        m = GRIPPER_LIMIT_MARGIN
+        for what, v in (("gripper_open", recipe.gripper_open), ("gripper_closed", recipe.gripper_closed)):
+            if not g.lower + m <= v <= g.upper - m:
+                raise RobotDataError(
+                    f"{recipe.name}: {what}={v} must be {m} inside {g.name}'s range [{g.lower}, {g.upper}]"
+                )
     urdf_xml = urdf.to_xml()
     home = {s.name: s.home for s in specs}
     height = home_base_height(urdf_xml, home, foot_frames, radius)

@@ -90,7 +90,9 @@ def test_description_consistent(desc: RobotDescription) -> None:
         assert j.kp > 0 and j.kd > 0 and j.effort > 0 and j.velocity > 0, j
     if desc.gripper_joint:
         g = desc.joint(desc.gripper_joint)
-        assert g.lower <= desc.gripper_open <= g.upper and g.lower <= desc.gripper_closed <= g.upper
+        m = 1e-3  # never a set-point on the hard limit (robots.recipe.GRIPPER_LIMIT_MARGIN)
+        for v in (desc.gripper_open, desc.gripper_closed):
+            assert g.lower + m <= v <= g.upper - m
         assert desc.gripper_open != desc.gripper_closed
 
 
