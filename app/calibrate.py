@@ -77,7 +77,7 @@ def calibrate_live(
     lock = threading.Lock()
     rows: list[tuple[float, np.ndarray]] = []
 
-    def sink(row: np.ndarray) -> None:
+    def sink(row: np.ndarray, _frame: object) -> None:
         with lock:
             rows.append((time.monotonic(), row.copy()))
 

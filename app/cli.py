@@ -185,7 +185,8 @@ def _load_serve_config(args: argparse.Namespace):
             if k not in tknown:
                 raise ValueError(f"{args.config}: unknown key teleop.{k!r}")
         cfg = dataclasses.replace(cfg, **data, teleop=dataclasses.replace(TeleopConfig(), **teleop))
-    for name in ("robot", "backend", "mocap", "mocap_template", "host", "port", "status_port", "duration_s"):
+    names = ("robot", "backend", "mocap", "mocap_template", "calibration", "host", "port", "status_port")
+    for name in (*names, "duration_s"):
         v = getattr(args, name)
         if v is not None:
             setattr(cfg, name, v)
@@ -277,6 +278,24 @@ def _calibrate_parser(sub: argparse._SubParsersAction) -> None:
     )
 
 
+def _mocap_serve_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("mocap-serve", help="stream a BVH file like Axis Neuron (TCP server or UDP sender)")
+    p.add_argument("clip", type=Path, help="BVH file to stream")
+    p.add_argument("--tcp", type=int, help="listen on this TCP port (0: any free port, printed)")
+    p.add_argument("--udp", help="send datagrams to HOST:PORT")
+    p.add_argument("--format", choices=("string", "binary"), default="string", help="Axis record format")
+    p.add_argument("--loop", action="store_true", help="start again after the last frame")
+    p.add_argument("--speed", type=float, default=1.0, help="clip seconds per second")
+    p.add_argument("--host", default="127.0.0.1", help="TCP bind address (default 127.0.0.1)")
+    p.add_argument("--datagram-bytes", dest="datagram_bytes", type=int, help="UDP: split records at N bytes")
+
+
+def cmd_mocap_serve(args: argparse.Namespace) -> int:
+    from app.mocap_serve import main as mocap_serve
+
+    return mocap_serve(args)
+
+
 def cmd_calibrate(args: argparse.Namespace) -> int:
     from app.calibrate import run, summary
     from app.calibration import CalibrationError
@@ -299,6 +318,7 @@ def main(argv: list[str] | None = None) -> int:
     _replay_parser(sub)
     _walk_parser(sub)
     _calibrate_parser(sub)
+    _mocap_serve_parser(sub)
     sub.add_parser("robots", help="list the robots in the registry")
     s = sub.add_parser("serve", help="start the operator console (MuJoCo in real time + browser UI)")
     s.add_argument("--robot", default=None, help=f"one of {registry.names()} (default {registry.DEFAULT})")
@@ -306,7 +326,8 @@ def main(argv: list[str] | None = None) -> int:
     s.add_argument(
         "--mocap",
         default=None,
-        help="virtual (default) | replay:FILE.bvh | axis:HOST:PORT (live Axis BVH broadcast over TCP)",
+        help="virtual (default) | replay:FILE.bvh | axis:HOST:PORT (live Axis BVH broadcast over TCP) | "
+        "axis-udp:[HOST:]PORT (its UDP broadcast, received on HOST, default 127.0.0.1)",
     )
     s.add_argument(
         "--mocap-template",
@@ -314,6 +335,7 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="BVH file with the streamed avatar's hierarchy (axis:, default: the PN-style sample skeleton)",
     )
+    s.add_argument("--calibration", default=None, help="operator calibration TOML (lta-console calibrate)")
     s.add_argument("--host", default=None, help="bind address (default 127.0.0.1)")
     s.add_argument("--port", type=int, default=None, help="console port (default 8080)")
     s.add_argument("--status-port", dest="status_port", type=int, default=None, help="JSON status port")
@@ -336,6 +358,7 @@ def main(argv: list[str] | None = None) -> int:
         "serve": cmd_serve,
         "walk": cmd_walk,
         "calibrate": cmd_calibrate,
+        "mocap-serve": cmd_mocap_serve,
     }[args.command]
     return handler(args)
 

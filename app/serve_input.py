@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from app.calibration import CalibrationError, OperatorCalibration, check_skeleton, load_calibration
 from lta_control.errors import LtaError
 from lta_control.types import OperatorFrame
 from mocap_adapters.axis_stream import AxisLiveSource, LiveStatus, restamp
@@ -32,9 +33,13 @@ class ServeInput:
     """Virtual hands, or a BVH clip (looped by default), or a live Axis stream."""
 
     def __init__(self, replay: BvhReplaySource | None = None, clip_path: Path | None = None,
-                 live: AxisLiveSource | None = None) -> None:  # fmt: skip
+                 live: AxisLiveSource | None = None,
+                 calibration: OperatorCalibration | None = None) -> None:  # fmt: skip
         self.hands = VirtualHands()
         self.replay, self.clip_path, self.live = replay, clip_path, live
+        #: The operator calibration in use (None: the skeleton's defaults).
+        self.calibration = calibration
+        self._live_seq = 0
         self.mirror = False
         self.loop_replay = True
         self.paused = False
@@ -43,21 +48,34 @@ class ServeInput:
         self.error: str | None = None  # the last clip that failed to load (file:line: reason)
 
     @classmethod
-    def open(cls, spec: str, template: str | None = None) -> ServeInput:
-        """``virtual``, ``replay:FILE`` or ``axis:HOST:PORT`` (``template``: the streamed
-        avatar's BVH hierarchy)."""
+    def open(
+        cls, spec: str, template: str | None = None, calibration: str | Path | None = None
+    ) -> ServeInput:
+        """``virtual``, ``replay:FILE``, ``axis:HOST:PORT`` (TCP) or ``axis-udp:[HOST:]PORT``
+        (UDP, bound to HOST, default 127.0.0.1); ``template``: the streamed avatar's BVH
+        hierarchy; ``calibration``: an operator calibration TOML."""
+        cal = None
+        if calibration is not None:
+            try:
+                cal = load_calibration(Path(calibration))
+            except CalibrationError as exc:
+                raise InputError(str(exc)) from exc
         if spec == "virtual":
-            return cls()
+            return cls(calibration=cal)
         if spec.startswith("replay:"):
             path = Path(spec[len("replay:") :])
             clip = load_bvh(path)
             reason = check_drivable(clip)
             if reason is not None:
                 raise InputError(f"{path}: {reason}")
-            return cls(replay=BvhReplaySource(clip), clip_path=path)
-        if spec.startswith("axis:"):
-            return cls(live=_open_live(spec, template))
-        raise InputError(f"--mocap must be 'virtual', 'replay:FILE' or 'axis:HOST:PORT', got {spec!r}")
+            return cls(replay=BvhReplaySource(clip, references=_refs(cal, clip, path)), clip_path=path,
+                       calibration=cal)  # fmt: skip
+        if spec.startswith(("axis:", "axis-udp:")):
+            return cls(live=_open_live(spec, template, cal), calibration=cal)
+        raise InputError(
+            "--mocap must be 'virtual', 'replay:FILE', 'axis:HOST:PORT' or 'axis-udp:[HOST:]PORT', "
+            f"got {spec!r}"
+        )
 
     @property
     def source(self) -> str:
@@ -90,7 +108,9 @@ class ServeInput:
             if self.clip_path is not None:
                 self.load(self.clip_path)
             if self.live is not None:
-                self.live.converter = FrameConverter(self.live.template, mirror=self.mirror)
+                self.live.converter = FrameConverter(
+                    self.live.template, mirror=self.mirror, references=self.live.references
+                )
         elif kind == "loop":
             self.loop_replay = bool(value)
         elif kind == "pause":
@@ -114,7 +134,8 @@ class ServeInput:
             reason = check_drivable(clip, mirror=self.mirror)
             if reason is not None:
                 raise InputError(f"{path}: {reason}")
-            self.replay = BvhReplaySource(clip, mirror=self.mirror)
+            refs = _refs(self.calibration, clip, path, strict=False)
+            self.replay = BvhReplaySource(clip, mirror=self.mirror, references=refs)
         except Exception as exc:  # BvhError, InputError, OSError: keep running, tell the operator
             self.error = str(exc)
             return
@@ -124,8 +145,13 @@ class ServeInput:
         """The operator frame for the tick at ``t`` (s), ``dt`` after the last; None when
         there is nothing fresh (stale stream, paused, clip ended): the controller holds."""
         if self.live is not None:
-            f = self.live.latest()  # None when stale: the controller holds the robot (TS0)
-            return None if f is None or self.paused else restamp(f, t)
+            # Each frame once: between frames (and once the stream stops) the controller
+            # gets None and holds the robot (TS0) after its stream timeout.
+            item = self.live.newest()
+            if item is None or self.paused or item[0] == self._live_seq:
+                return None
+            self._live_seq = item[0]
+            return restamp(item[1], t)
         if self.replay is None:
             return self.hands.frame_at(t)
         if self.paused:
@@ -148,10 +174,28 @@ class ServeInput:
         return 0.0 if not self.paused else float("inf")
 
 
-def _open_live(spec: str, template: str | None) -> AxisLiveSource:
-    host, sep, port = spec[len("axis:") :].rpartition(":")
-    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
-        raise InputError(f"--mocap axis:HOST:PORT: cannot read host and port from {spec!r}")
+def _refs(cal: OperatorCalibration | None, clip, path: Path, strict: bool = True):
+    """The calibration's references if its joints are in ``clip``; None: the defaults.
+    ``strict``: a calibration of another skeleton is an error (else the defaults are used)."""
+    if cal is None:
+        return None
+    try:
+        check_skeleton(cal, clip, str(path))
+    except CalibrationError as exc:
+        if strict:
+            raise InputError(str(exc)) from exc
+        return None
+    return cal.references
+
+
+def _open_live(spec: str, template: str | None, cal: OperatorCalibration | None = None) -> AxisLiveSource:
+    udp = spec.startswith("axis-udp:")
+    host, sep, port = spec.split(":", 1)[1].rpartition(":")
+    if udp and not sep:
+        host, sep = "127.0.0.1", ":"
+    if not sep or not host or not port.isdigit() or not 0 <= int(port) < 65536:
+        form = "axis-udp:[HOST:]PORT" if udp else "axis:HOST:PORT"
+        raise InputError(f"--mocap {form}: cannot read host and port from {spec!r}")
     path = Path(template) if template else DEFAULT_LIVE_TEMPLATE
     try:
         clip = load_bvh(path)
@@ -160,4 +204,5 @@ def _open_live(spec: str, template: str | None) -> AxisLiveSource:
     reason = check_drivable(clip)
     if reason is not None:
         raise InputError(f"mocap template {path}: {reason}")
-    return AxisLiveSource(host, int(port), clip).start()
+    refs = _refs(cal, clip, path)
+    return AxisLiveSource(host, int(port), clip, transport="udp" if udp else "tcp", references=refs).start()

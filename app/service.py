@@ -18,6 +18,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from app.backends.registry import UnknownBackendError, open_backend
+from app.calibration import apply_thresholds
 from app.loop.clocks import PacedClock
 from app.loop.runner import ControlLoop, TickRecord
 from app.serve_input import InputError, ServeInput
@@ -55,6 +56,8 @@ class ServeConfig:
     backend: str = "mujoco"  # app.backends.registry.BACKENDS
     mocap: str = "virtual"
     mocap_template: str | None = None
+    #: Operator calibration TOML (``lta-console calibrate``); None: the skeleton's defaults.
+    calibration: str | None = None
     host: str = "127.0.0.1"
     port: int = 8080
     status_port: int | None = None
@@ -99,10 +102,11 @@ class ControlService:
         self.cfg = cfg
         self.desc = registry.get(cfg.robot)
         try:
-            self.input = ServeInput.open(cfg.mocap, cfg.mocap_template)
+            self.input = ServeInput.open(cfg.mocap, cfg.mocap_template, cfg.calibration)
         except InputError as exc:
             raise ServiceError(str(exc)) from exc
         self.ctl = TeleopController(self.desc, cfg.teleop)
+        self._apply_calibration()
         q0 = self.ctl.frames.home_q()
         q0_pin = np.concatenate([q0[:7], self.ctl.frames.joints_of(q0)])
         try:
@@ -203,6 +207,14 @@ class ControlService:
                 self.ctl.config.mu_position = float(value)  # type: ignore[arg-type]
             else:
                 self.input.command(kind, value)
+                if kind == "mirror":
+                    self._apply_calibration()
+
+    def _apply_calibration(self) -> None:
+        """The operator calibration's hysteresis on the controller's digit decoders."""
+        cal = self.input.calibration
+        if cal is not None:
+            apply_thresholds(cal, self.ctl.selector.left, self.ctl.selector.right, self.input.mirror)
 
     def _tune(self, name: str, value: float) -> None:
         """Set a TeleopConfig weight/gain; gains also retune the running task at once,

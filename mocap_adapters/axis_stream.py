@@ -1,4 +1,4 @@
-"""Live Perception Neuron input: Axis Neuron / Axis Studio "BVH broadcast" over TCP.
+"""Live Perception Neuron input: Axis Neuron / Axis Studio "BVH broadcast" over TCP or UDP.
 
 The Axis software sends one frame per record: the BVH MOTION line of its avatar
 (``../shared/mocap/PROTOCOLS.md``; values in the avatar hierarchy's depth-first
@@ -15,8 +15,12 @@ A malformed record is counted and skipped, never raised into the loop; a dropped
 connection is retried, and :meth:`AxisLiveSource.latest` returns None once the
 newest frame is older than ``stale_s`` — the controller then holds the robot (TS0).
 
-Only the TCP client is implemented (Axis Neuron is the TCP server, port 7001 in
-public setups); the UDP variant would feed the same splitter.
+Two transports feed the same splitter and converter: TCP (Axis Neuron is the
+server, port 7001 in public setups; we connect) and UDP (Axis sends datagrams to
+our port, 7002 in public setups; a binary frame of 1480 bytes may arrive split in
+two datagrams, which the splitter joins). A binary frame cut short (a lost
+datagram) is recognised by the next frame's header inside its payload, counted
+and skipped.
 """
 
 from __future__ import annotations
@@ -78,6 +82,11 @@ class AxisFrameSplitter:
                     continue
                 count = struct.unpack_from("<H", buf, 6)[0]
                 size = HEADER + 4 * count
+                cut = _next_header(buf, min(len(buf), size))
+                if cut is not None:  # the next frame starts inside this one: it was cut short
+                    out.append(AxisFrameError(f"binary frame truncated after {cut} of {size} bytes"))
+                    del buf[:cut]
+                    continue
                 if len(buf) < size:
                     break
                 values = np.frombuffer(bytes(buf[HEADER:size]), dtype="<f4").astype(float)
@@ -108,6 +117,16 @@ class AxisFrameSplitter:
             del buf[:end]
             out.append(_parse_string(text))
         return out
+
+
+def _next_header(buf: bytearray, end: int) -> int | None:
+    """Offset in (0, end) of a full binary header (start token, end token 62 bytes on), or None."""
+    i = buf.find(START, 1, end)
+    while i >= 0:
+        if i + HEADER <= len(buf) and buf[i + 62 : i + 64] == END:
+            return i
+        i = buf.find(START, i + 1, end)
+    return None
 
 
 def _parse_string(text: bytes) -> AxisRecord | AxisFrameError:
@@ -157,7 +176,7 @@ class LiveStatus:
     """What the console shows of a live source."""
 
     address: str
-    state: str  # "connecting" | "connected" | "disconnected" | "stopped"
+    state: str  # "connecting" | "listening" (UDP, nothing yet) | "connected" | "disconnected" | "stopped"
     frames: int
     invalid_frames: int
     reconnects: int
@@ -166,14 +185,18 @@ class LiveStatus:
 
 
 class AxisLiveSource:
-    """A TCP client of the Axis BVH broadcast, converting frames on its own thread.
+    """A client of the Axis BVH broadcast, converting frames on its own thread.
 
     Args:
-        host, port: the Axis software's TCP server.
+        host, port: ``transport="tcp"``: the Axis software's TCP server;
+            ``"udp"``: the local address the datagrams are sent to (port 0: any free
+            port, read :attr:`port` once :attr:`ready` is set).
         template: BVH file (or clip) of the streamed avatar's hierarchy.
         mirror: the left hand is the control hand.
         stale_s: :meth:`latest` returns None when the newest frame is older.
-        retry_s: wait between connection attempts.
+        retry_s: wait between connection (or bind) attempts.
+        transport: "tcp" or "udp".
+        references: the digits' flexion references (an operator calibration); None: defaults.
     """
 
     def __init__(
@@ -185,24 +208,33 @@ class AxisLiveSource:
         mirror: bool = False,
         stale_s: float = 0.2,
         retry_s: float = 0.5,
+        transport: str = "tcp",
+        references: dict | None = None,
     ) -> None:
+        if transport not in ("tcp", "udp"):
+            raise AxisFrameError(f"transport must be 'tcp' or 'udp', got {transport!r}")
         clip = template if isinstance(template, BvhClip) else load_bvh(template)
         self.template = clip
-        self.converter = FrameConverter(clip, mirror=mirror)
+        self.references = references
+        self.converter = FrameConverter(clip, mirror=mirror, references=references)
+        self.transport = transport
         self.host, self.port = host, int(port)
+        self.ready = threading.Event()  # UDP: bound (self.port is the real port)
+        self.seq = 0  # frames converted so far; a consumer tells a new frame by it
         self.stale_s, self.retry_s = float(stale_s), float(retry_s)
-        self._latest: tuple[float, OperatorFrame] | None = None
+        self._latest: tuple[float, int, OperatorFrame] | None = None
         self._state = "connecting"
         self.frames = 0
         self.invalid_frames = 0
         self.reconnects = 0
         self.last_error: str | None = None
-        #: Called with every fitted channel row (file units, degrees) on the receive thread,
-        #: e.g. by ``lta-console calibrate`` to record the operator; None: not called.
-        self.row_sink: Callable[[np.ndarray], None] | None = None
+        #: Called with every fitted channel row (file units, degrees) and its converted frame
+        #: on the receive thread (``lta-console calibrate`` records the operator; tests); None: not.
+        self.row_sink: Callable[[np.ndarray, OperatorFrame], None] | None = None
         self._stop = threading.Event()
         self._sock: socket.socket | None = None
-        self._thread = threading.Thread(target=self._run, name="axis-live", daemon=True)
+        run = self._run if transport == "tcp" else self._run_udp
+        self._thread = threading.Thread(target=run, name=f"axis-live-{transport}", daemon=True)
 
     def start(self) -> AxisLiveSource:
         self._thread.start()
@@ -222,12 +254,21 @@ class AxisLiveSource:
         item = self._latest
         if item is None or time.monotonic() - item[0] > self.stale_s:
             return None
-        return item[1]
+        return item[2]
+
+    def newest(self) -> tuple[int, OperatorFrame] | None:
+        """(sequence number, frame) of the newest frame younger than ``stale_s``, or None."""
+        item = self._latest
+        if item is None or time.monotonic() - item[0] > self.stale_s:
+            return None
+        return item[1], item[2]
 
     def status(self) -> LiveStatus:
         item = self._latest
         return LiveStatus(
-            address=f"{self.host}:{self.port}",
+            address=f"{self.transport} {self.host}:{self.port}"
+            if self.transport == "udp"
+            else f"{self.host}:{self.port}",
             state=self._state,
             frames=self.frames,
             invalid_frames=self.invalid_frames,
@@ -274,6 +315,46 @@ class AxisLiveSource:
                 sock.close()
                 self._state = "disconnected"
 
+    def _run_udp(self) -> None:
+        first = True
+        while not self._stop.is_set():
+            if not first:
+                self.reconnects += 1
+                if self._stop.wait(self.retry_s):
+                    break
+            first = False
+            sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            try:
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+                sock.bind((self.host, self.port))
+            except OSError as exc:
+                sock.close()
+                self._state, self.last_error = "disconnected", f"bind udp {self.host}:{self.port}: {exc}"
+                continue
+            self.port = sock.getsockname()[1]
+            self._sock = sock
+            self._state = "listening"
+            self.ready.set()
+            sock.settimeout(0.5)
+            splitter = AxisFrameSplitter()  # one per socket: a frame may span datagrams
+            t0 = time.monotonic()
+            try:
+                while not self._stop.is_set():
+                    try:
+                        data = sock.recv(65536)
+                    except TimeoutError:
+                        continue
+                    self._state = "connected"
+                    for rec in splitter.feed(data):
+                        self._handle(rec, t0)
+            except OSError as exc:
+                if not self._stop.is_set():
+                    self.last_error = f"udp {self.host}:{self.port}: {exc}"
+            finally:
+                self._sock = None
+                sock.close()
+                self._state = "disconnected"
+
     def _handle(self, rec: AxisRecord | AxisFrameError, t0: float) -> None:
         if isinstance(rec, AxisFrameError):
             self.invalid_frames += 1
@@ -288,10 +369,11 @@ class AxisLiveSource:
             self.last_error = str(exc)
             return
         self.frames += 1
-        self._latest = (now, frame)
+        self.seq += 1
+        self._latest = (now, self.seq, frame)
         sink = self.row_sink
         if sink is not None:
-            sink(row)
+            sink(row, frame)
 
 
 def restamp(frame: OperatorFrame, t: float) -> OperatorFrame:

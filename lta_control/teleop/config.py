@@ -76,5 +76,6 @@ class TeleopConfig:
     w_home: float = 1.0
     # input
     debounce_s: float = 0.25
-    stream_timeout_s: float = 0.2
+    # No operator frame for this long: TS0 (a stopped stream holds the robot within 100 ms).
+    stream_timeout_s: float = 0.1
     crawl: CrawlConfig = field(default_factory=CrawlConfig)

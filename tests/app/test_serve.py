@@ -161,7 +161,8 @@ def test_live_suit_stream_drives_the_robot_and_a_stalled_or_dropped_stream_holds
         wait_until(server.done.is_set, "the end of the stream")
         # connected but silent: the frames go stale and the controller holds the robot
         st = wait_until(lambda: (x := s.state())["strategy"] == "TS0" and x, "TS0 on a stalled stream")
-        assert st["live"]["state"] == "connected" and st["mocap_age_s"] > 0.2
+        # (TS0 once no frame came for the stream timeout, 0.1 s)
+        assert st["live"]["state"] == "connected" and st["mocap_age_s"] > 0.09
         server.release.set()  # the Axis software goes away
         st = wait_until(lambda: (x := s.state())["live"]["state"] != "connected" and x, "the drop")
         assert st["strategy"] == "TS0" and not st["estop"]
