@@ -166,6 +166,7 @@ def _load_serve_config(args: argparse.Namespace):
     import dataclasses
     import tomllib
 
+    from app.serve_input import MocapFilterConfig
     from app.service import ServeConfig
     from lta_control.teleop.config import TeleopConfig
 
@@ -176,6 +177,17 @@ def _load_serve_config(args: argparse.Namespace):
         except (OSError, tomllib.TOMLDecodeError) as exc:
             raise ValueError(f"{args.config}: {exc}") from exc
         teleop = data.pop("teleop", {})
+        mocap = data.get("mocap")
+        if isinstance(mocap, dict):  # a [mocap] table: source, template and the hand-pose filter
+            data.pop("mocap")
+            for key, target in (("source", "mocap"), ("template", "mocap_template")):
+                if key in mocap:
+                    data[target] = mocap.pop(key)
+            fknown = {f.name for f in dataclasses.fields(MocapFilterConfig)}
+            for k in mocap:
+                if k not in fknown:
+                    raise ValueError(f"{args.config}: unknown key mocap.{k!r}; known: {sorted(fknown)}")
+            data["mocap_filter"] = MocapFilterConfig(**mocap)
         known = {f.name for f in dataclasses.fields(ServeConfig)} - {"teleop"}
         tknown = {f.name for f in dataclasses.fields(TeleopConfig)}
         for k in data:

@@ -8,6 +8,7 @@ the control loop's thread: commands reach it through the service's queue.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 from app.calibration import CalibrationError, OperatorCalibration, check_skeleton, load_calibration
@@ -17,6 +18,7 @@ from mocap_adapters.axis_stream import AxisLiveSource, LiveStatus, restamp
 from mocap_adapters.bvh import BvhError, load_bvh
 from mocap_adapters.bvh_source import BvhReplaySource
 from mocap_adapters.frame_converter import FrameConverter
+from mocap_adapters.one_euro import OneEuroConfig, PoseFilter
 from mocap_adapters.skeleton import check_drivable
 from mocap_adapters.virtual_hands import VirtualHands
 
@@ -27,6 +29,26 @@ DEFAULT_LIVE_TEMPLATE = Path(__file__).resolve().parents[1] / "recordings" / "sa
 
 class InputError(LtaError):
     """A mocap spec or file that cannot drive the robot (the message names it)."""
+
+
+@dataclass
+class MocapFilterConfig:
+    """``[mocap]`` table of the serve TOML: ``filter`` "none" or "one_euro" (hand poses), and
+    the One-Euro parameters ``min_cutoff_hz`` (Hz) and ``beta`` (s/m), see mocap_adapters.one_euro."""
+
+    filter: str = "none"
+    min_cutoff_hz: float = 1.0
+    beta: float = 0.5
+
+    def make(self) -> PoseFilter | None:
+        if self.filter == "none":
+            return None
+        if self.filter != "one_euro":
+            raise InputError(f"[mocap] filter must be 'none' or 'one_euro', got {self.filter!r}")
+        try:
+            return PoseFilter(OneEuroConfig(self.min_cutoff_hz, self.beta))
+        except ValueError as exc:
+            raise InputError(f"[mocap] {exc}") from exc
 
 
 class ServeInput:
@@ -40,6 +62,8 @@ class ServeInput:
         #: The operator calibration in use (None: the skeleton's defaults).
         self.calibration = calibration
         self._live_seq = 0
+        #: One-Euro filter of the hand poses of replayed and live frames (None: off).
+        self.filter: PoseFilter | None = None
         self.mirror = False
         self.loop_replay = True
         self.paused = False
@@ -151,7 +175,8 @@ class ServeInput:
             if item is None or self.paused or item[0] == self._live_seq:
                 return None
             self._live_seq = item[0]
-            return restamp(item[1], t)
+            f = restamp(item[1], t)
+            return f if self.filter is None else self.filter(f)
         if self.replay is None:
             return self.hands.frame_at(t)
         if self.paused:
@@ -163,9 +188,10 @@ class ServeInput:
                 return None  # the clip ended: no more frames, TS0 after the stream timeout
             self.replay_t = 0.0  # loop
         f = self.replay.frame_at(self.replay_t)
-        return OperatorFrame(
+        f = OperatorFrame(
             t, f.right_hand, f.left_hand, f.head_rotation, f.right_flexion, f.left_flexion, f.valid
         )
+        return f if self.filter is None else self.filter(f)
 
     def age_s(self, live: LiveStatus | None) -> float:
         """Seconds since the last fresh frame (inf: none, or paused)."""

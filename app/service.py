@@ -21,7 +21,7 @@ from app.backends.registry import UnknownBackendError, open_backend
 from app.calibration import apply_thresholds
 from app.loop.clocks import PacedClock
 from app.loop.runner import ControlLoop, TickRecord
-from app.serve_input import InputError, ServeInput
+from app.serve_input import InputError, MocapFilterConfig, ServeInput
 from app.snapshot import Snapshot
 from lta_control.errors import LtaError
 from lta_control.teleop.config import TeleopConfig
@@ -58,6 +58,8 @@ class ServeConfig:
     mocap_template: str | None = None
     #: Operator calibration TOML (``lta-console calibrate``); None: the skeleton's defaults.
     calibration: str | None = None
+    #: ``[mocap]`` table: hand-pose filtering (``filter = "one_euro"``, ``min_cutoff_hz``, ``beta``).
+    mocap_filter: MocapFilterConfig = field(default_factory=MocapFilterConfig)
     host: str = "127.0.0.1"
     port: int = 8080
     status_port: int | None = None
@@ -103,6 +105,7 @@ class ControlService:
         self.desc = registry.get(cfg.robot)
         try:
             self.input = ServeInput.open(cfg.mocap, cfg.mocap_template, cfg.calibration)
+            self.input.filter = cfg.mocap_filter.make()
         except InputError as exc:
             raise ServiceError(str(exc)) from exc
         self.ctl = TeleopController(self.desc, cfg.teleop)
