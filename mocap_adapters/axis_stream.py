@@ -226,10 +226,12 @@ class AxisLiveSource:
         self._state = "connecting"
         self.frames = 0
         self.invalid_frames = 0
+        self.superseded = 0  # good records not converted: a newer one came in the same read
         self.reconnects = 0
         self.last_error: str | None = None
         #: Called with every fitted channel row (file units, degrees) and its converted frame
-        #: on the receive thread (``lta-console calibrate`` records the operator; tests); None: not.
+        #: (None for a superseded one) on the receive thread (``lta-console calibrate``
+        #: records the operator; tests); None: not called.
         self.row_sink: Callable[[np.ndarray, OperatorFrame], None] | None = None
         self._stop = threading.Event()
         self._sock: socket.socket | None = None
@@ -306,8 +308,7 @@ class AxisLiveSource:
                     if not data:
                         self.last_error = "the server closed the connection"
                         break
-                    for rec in splitter.feed(data):
-                        self._handle(rec, t0)
+                    self._handle(splitter.feed(data), t0)
             except OSError as exc:
                 self.last_error = f"{self.host}:{self.port}: {exc}"
             finally:
@@ -345,8 +346,16 @@ class AxisLiveSource:
                     except TimeoutError:
                         continue
                     self._state = "connected"
-                    for rec in splitter.feed(data):
-                        self._handle(rec, t0)
+                    recs = splitter.feed(data)
+                    sock.setblocking(False)  # drain what queued meanwhile: convert the newest only
+                    try:
+                        while True:
+                            recs += splitter.feed(sock.recv(65536))
+                    except (BlockingIOError, InterruptedError):
+                        pass
+                    finally:
+                        sock.settimeout(0.5)
+                    self._handle(recs, t0)
             except OSError as exc:
                 if not self._stop.is_set():
                     self.last_error = f"udp {self.host}:{self.port}: {exc}"
@@ -355,25 +364,41 @@ class AxisLiveSource:
                 sock.close()
                 self._state = "disconnected"
 
-    def _handle(self, rec: AxisRecord | AxisFrameError, t0: float) -> None:
-        if isinstance(rec, AxisFrameError):
-            self.invalid_frames += 1
-            self.last_error = str(rec)
-            return
-        try:
-            row = fit_channels(rec.values, self.template)
-            now = time.monotonic()
-            frame = self.converter.convert(row, now - t0)
-        except (AxisFrameError, ValueError, FloatingPointError) as exc:
-            self.invalid_frames += 1
-            self.last_error = str(exc)
-            return
-        self.frames += 1
-        self.seq += 1
-        self._latest = (now, self.seq, frame)
+    def _handle(self, recs: list[AxisRecord | AxisFrameError], t0: float) -> None:
+        """Records of one read: each is checked and fitted (a bad one counted and skipped),
+        only the newest good one converted; older ones of the same read are counted as
+        superseded, so a backlog (a slow host, a burst) never delays the newest frame."""
+        rows: list[np.ndarray] = []
+        for rec in recs:
+            if isinstance(rec, AxisFrameError):
+                self.invalid_frames += 1
+                self.last_error = str(rec)
+                continue
+            try:
+                rows.append(fit_channels(rec.values, self.template))
+            except AxisFrameError as exc:
+                self.invalid_frames += 1
+                self.last_error = str(exc)
         sink = self.row_sink
-        if sink is not None:
-            sink(row, frame)
+        while rows:
+            row = rows.pop(0)
+            if rows:
+                self.superseded += 1
+                if sink is not None:
+                    sink(row, None)
+                continue
+            try:
+                now = time.monotonic()
+                frame = self.converter.convert(row, now - t0)
+            except (ValueError, FloatingPointError) as exc:
+                self.invalid_frames += 1
+                self.last_error = str(exc)
+                return
+            self.frames += 1
+            self.seq += 1
+            self._latest = (now, self.seq, frame)
+            if sink is not None:
+                sink(row, frame)
 
 
 def restamp(frame: OperatorFrame, t: float) -> OperatorFrame:

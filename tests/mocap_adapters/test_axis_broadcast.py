@@ -110,7 +110,9 @@ def test_every_shared_file_streams_as_the_same_frames_as_file_replay(
             np.testing.assert_allclose(np.array(got.rows), rows, rtol=1e-6, atol=1e-4)  # float32
         replay = BvhReplaySource(clip)
         idx = np.flatnonzero(clip.valid)[:n]
-        for k in range(0, n, 7):
+        converted = [k for k, f in enumerate(got.frames) if f is not None]  # None: superseded
+        assert converted[-1] == n - 1 and len(converted) == src.frames == n - src.superseded
+        for k in converted[::5]:
             assert_same_frames(got.frames[k], replay.frame(int(idx[k])), 1e-9 if fmt == "string" else 1e-4)
     finally:
         b.stop()

@@ -136,9 +136,9 @@ def test_live_source_over_a_real_socket_counts_bad_frames_and_goes_stale_when_dr
     server = AxisServer(SAMPLE, frames=60, garbage_every=20)
     src = AxisLiveSource("127.0.0.1", server.port, SAMPLE, stale_s=1.0).start()
     try:
-        wait_for(lambda: server.done.is_set() and src.frames + src.invalid_frames >= 63)
+        wait_for(lambda: server.done.is_set() and src.frames + src.superseded + src.invalid_frames >= 63)
         st = src.status()
-        assert st.state == "connected" and st.frames == 60 and st.invalid_frames == 3
+        assert st.state == "connected" and st.frames + src.superseded == 60 and st.invalid_frames == 3
         f = src.latest()
         assert f is not None and np.allclose(f.right_hand.position, ref.right_hand.position, atol=1e-5)
         server.release.set()  # the suit's software goes away
