@@ -89,6 +89,8 @@ class OperatorCalibration:
     @property
     def label(self) -> str:
         """One line for the console: which calibration is active."""
+        if self.path == "<memory>":
+            return f"calibrated in the console ({self.source})"
         return f"{Path(self.path).name} ({self.source}, open {self.open_s[0]:g}-{self.open_s[1]:g} s)"
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from app.calibration import CalibrationError, OperatorCalibration, check_skeleton, load_calibration
+from app.live_calibration import CalibrationSession
 from lta_control.errors import LtaError
 from lta_control.types import OperatorFrame
 from mocap_adapters.axis_stream import AxisLiveSource, LiveStatus, restamp
@@ -64,6 +65,9 @@ class ServeInput:
         self._live_seq = 0
         #: One-Euro filter of the hand poses of replayed and live frames (None: off).
         self.filter: PoseFilter | None = None
+        #: The console's calibration in progress (None: none) and its outcome for the service.
+        self.session: CalibrationSession | None = None
+        self.calibration_changed = False
         self.mirror = False
         self.loop_replay = True
         self.paused = False
@@ -144,11 +148,57 @@ class ServeInput:
         elif kind in ("seek", "seek_by") and self.replay is not None:
             t = float(value) + (self.replay_t if kind == "seek_by" else 0.0)  # type: ignore[arg-type]
             self.replay_t = min(max(t, 0.0), self.replay.duration)
+        elif kind == "calibrate":
+            self.start_calibration()
         elif kind == "load":
             if value is None:
                 self.replay, self.clip_path = None, None  # back to the virtual hands
             else:
                 self.load(Path(value))  # type: ignore[arg-type]
+
+    def start_calibration(self) -> None:
+        """Begin the console's timed open / fist prompts on the live stream or the clip."""
+        if self.live is not None:
+            self.session = CalibrationSession(self.live.template, f"live {self.live.status().address}")
+            self.live.row_sink = self.session.add
+        elif self.replay is not None:
+            self.session = CalibrationSession(self.replay.clip, f"replay {self.clip_path}")
+        else:
+            self.error = "calibrate: the virtual hands need no calibration (start with a suit or a clip)"
+
+    def _calibration_step(self) -> None:
+        s = self.session
+        assert s is not None
+        if self.replay is not None and self.live is None:
+            k = min(round(self.replay_t / self.replay.frame_time), self.replay.frames - 1)
+            if self.replay.valid[k]:
+                s.add(self.replay.clip.values[k])
+        if not s.finished:
+            return
+        self.session = None
+        if self.live is not None:
+            self.live.row_sink = None
+        try:
+            cal = s.result()
+        except CalibrationError as exc:
+            self.error = f"calibrate: {exc}"
+            return
+        self.calibration, self.calibration_changed, self.error = cal, True, None
+        if self.live is not None:
+            self.live.references = cal.references
+            self.live.converter = FrameConverter(
+                self.live.template, mirror=self.mirror, references=cal.references
+            )
+        if self.clip_path is not None:
+            t = self.replay_t
+            self.load(self.clip_path)  # the clip's flexion with the new references
+            self.replay_t = t
+
+    @property
+    def prompt(self) -> str | None:
+        """The calibration prompt to show, or None."""
+        s = self.session
+        return None if s is None else s.prompt()
 
     def load(self, path: Path) -> None:
         """Switch the input to a BVH clip; a bad file leaves the input as it was and
@@ -167,7 +217,12 @@ class ServeInput:
 
     def frame(self, t: float, dt: float) -> OperatorFrame | None:
         """The operator frame for the tick at ``t`` (s), ``dt`` after the last; None when
-        there is nothing fresh (stale stream, paused, clip ended): the controller holds."""
+        there is nothing fresh (stale stream, paused, clip ended, calibrating): the controller holds."""
+        if self.session is not None:
+            if self.replay is not None and self.live is None and not self.paused:
+                self.replay_t = (self.replay_t + dt * self.replay_speed) % max(self.replay.duration, 1e-9)
+            self._calibration_step()
+            return None
         if self.live is not None:
             # Each frame once: between frames (and once the stream stops) the controller
             # gets None and holds the robot (TS0) after its stream timeout.

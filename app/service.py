@@ -117,6 +117,7 @@ class ControlService:
         except UnknownBackendError as exc:
             raise ServiceError(str(exc)) from exc
         self._commands: queue.SimpleQueue = queue.SimpleQueue()
+        self._last_frame: OperatorFrame | None = None
         self._thread: threading.Thread | None = None
         self._snapshot: Snapshot | None = None
         self.estop = False
@@ -213,6 +214,30 @@ class ControlService:
                 if kind == "mirror":
                     self._apply_calibration()
 
+    def _hands(self) -> dict:
+        """Per hand the live flexion (0 open .. 1 closed) and the decoder's thresholds, the
+        active calibration and the prompt of one in progress: the console's flexion bars."""
+        inp, sel, f = self.input, self.ctl.selector, self._last_frame
+        refs = None
+        if inp.live is not None:
+            refs = inp.live.converter.references
+        elif inp.replay is not None:
+            refs = inp.replay.references
+        ref = None if refs is None else next((r for r in refs.values() if r is not None), None)
+        out: dict = {
+            "calibration": inp.calibration.label if inp.calibration is not None else None,
+            "references": None if ref is None else ref.source,
+            "prompt": inp.prompt,
+        }
+        for side, dec in (("left", sel.left), ("right", sel.right)):
+            flex = None if f is None else getattr(f, f"{side}_flexion")
+            out[side] = {
+                "flexion": None if flex is None else [round(float(x), 3) for x in flex],
+                "close_above": list(dec.close_above),
+                "open_below": list(dec.open_below),
+            }
+        return out
+
     def _apply_calibration(self) -> None:
         """The operator calibration's hysteresis on the controller's digit decoders."""
         cal = self.input.calibration
@@ -249,7 +274,13 @@ class ControlService:
         """Drain the console's commands, then the operator frame for this tick (none while
         the e-stop holds: the replay clock stands still)."""
         self._apply_commands()
-        return None if self.estop else self.input.frame(t, self.clock.period_s)
+        frame = None if self.estop else self.input.frame(t, self.clock.period_s)
+        if self.input.calibration_changed:  # the console's Calibrate finished
+            self.input.calibration_changed = False
+            self._apply_calibration()
+        if frame is not None:
+            self._last_frame = frame
+        return frame
 
     def step(self, t: float, state: MeasuredState, frame: OperatorFrame | None) -> JointCommand:
         """The service's controller: the teleop controller, or the damped hold while the
@@ -353,6 +384,7 @@ class ControlService:
             mocap_source=inp.source,
             live=None if live is None else asdict(live),
             loop_replay=inp.loop_replay,
+            hands=self._hands(),
         )
         if self.on_publish is not None:
             self.on_publish(self._snapshot)

@@ -47,6 +47,9 @@ class Snapshot:
     mocap_source: str = "virtual"  # "virtual" | "replay" | "live"
     live: dict | None = None  # LiveStatus fields of a live source
     loop_replay: bool = True
+    #: Live flexion per hand (0 open .. 1 closed), the decoder's thresholds, the active
+    #: calibration and a calibration prompt (ControlService._hands).
+    hands: dict | None = None
 
     def to_json(self) -> dict:
         """JSON-friendly summary (no geometry)."""
@@ -82,4 +85,5 @@ class Snapshot:
             "mocap_source": self.mocap_source,
             "live": self.live,
             "loop_replay": self.loop_replay,
+            "hands": self.hands,
         }
