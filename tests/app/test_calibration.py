@@ -138,3 +138,51 @@ def test_bad_windows_and_bad_files_name_the_problem(calibrated, tmp_path: Path) 
     other.write_text(toml.read_text().replace("LeftHandThumb1", "LeftThumbA"))
     with pytest.raises(ReplayError, match="LeftThumbA"):
         run_replay(ReplayConfig(clip=session, calibration=other, metrics_process=False, duration_s=0.01))
+
+
+def test_live_calibration_over_tcp_follows_its_prompts(template) -> None:
+    """``calibrate --mocap axis:HOST:PORT``: the broadcaster streams what the operator does;
+    on each prompt the 'operator' (this test) switches posture."""
+    import threading
+
+    from app.calibrate import calibrate_live
+    from mocap_adapters.axis_broadcaster import AxisBroadcaster
+
+    rows = {c: session_rows(template, [(c, c, 0.2)], WEAK, 125.0, seed=7) for c in ("00000", "11111")}
+    clips = {c: pn_clip(r) for c, r in rows.items()}
+    b = AxisBroadcaster(clips["11111"], fmt="binary", loop=True)  # starts in fists: the prompt must change it
+    ready = threading.Event()
+    threading.Thread(target=b.serve_tcp, args=("127.0.0.1", 0, ready), daemon=True).start()
+    assert ready.wait(5)
+    said: list[str] = []
+
+    def say(msg: str) -> None:
+        said.append(msg)
+        code = "00000" if "open" in msg else "11111"
+        b._records = AxisBroadcaster(clips[code], fmt="binary")._records
+
+    try:
+        cal = calibrate_live("127.0.0.1", b.port, PN_PART1, say=say, prompt_s=0.8, settle_s=0.4)
+    finally:
+        b.stop()
+    assert [m.split(":")[1].split("(")[0].strip() for m in said] == ["open both hands", "make two fists"]
+    fist = BvhReplaySource(clips["11111"], references=cal.references).frame(0)
+    open_ = BvhReplaySource(clips["00000"], references=cal.references).frame(0)
+    assert np.all(fist.left_flexion > 0.8) and np.all(np.abs(open_.right_flexion) < 0.2)
+
+
+def test_serve_input_takes_the_calibration_and_the_udp_spec(calibrated) -> None:
+    from app.serve_input import InputError, ServeInput
+
+    session, toml = calibrated
+    inp = ServeInput.open(f"replay:{session}", calibration=str(toml))
+    assert inp.calibration is not None and inp.replay.references["left"].source.startswith("calibration")
+    with pytest.raises(InputError, match=r"no-such\.toml"):
+        ServeInput.open("virtual", calibration="no-such.toml")
+    live = ServeInput.open("axis-udp:0", template=str(PN_PART1))
+    try:
+        assert live.live.transport == "udp" and live.live.ready.wait(5) and live.live.port > 0
+    finally:
+        live.close()
+    with pytest.raises(InputError, match="axis-udp"):
+        ServeInput.open("axis-udp:host:notaport")
