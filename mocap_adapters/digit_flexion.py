@@ -43,6 +43,7 @@ from scipy.spatial.transform import Rotation
 from lta_control.types import DIGITS
 from mocap_adapters.bvh import BvhClip
 from mocap_adapters.skeleton import Side, SkeletonMap
+from mocap_adapters.so3 import so3_log
 
 __all__ = [
     "PN_LEGACY_CLOSED_DEG",
@@ -159,28 +160,6 @@ def default_references(clip: BvhClip, skeleton: SkeletonMap) -> dict[Side, HandR
     return out
 
 
-def _log(M: np.ndarray) -> np.ndarray:
-    """Rotation vectors (..., 3) of rotation matrices (..., 3, 3), rad; NaN in, NaN out.
-
-    Closed form (angle from the trace, axis from the skew part), ~10x faster than scipy
-    for the ~30 finger joints of a live frame; within 1e-3 rad of a half turn (never a
-    finger joint relative to its open posture) scipy's robust conversion is used.
-    """
-    axial = 0.5 * np.stack(
-        [M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]], -1
-    )
-    s = np.linalg.norm(axial, axis=-1)
-    c = 0.5 * (np.trace(M, axis1=-2, axis2=-1) - 1.0)
-    theta = np.arctan2(s, c)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        k = np.where(s > 1e-8, theta / s, 1.0 + theta**2 / 6.0)
-    out = axial * k[..., None]
-    far = theta > np.pi - 1e-3
-    if np.any(far):
-        out[far] = Rotation.from_matrix(M[far]).as_rotvec()
-    return out
-
-
 class FlexionModel:
     """Per-digit flexion of both hands from the local rotations of a fixed list of joints.
 
@@ -230,6 +209,6 @@ class FlexionModel:
         """Flexion per side, (..., 5), from local rotations (..., K, 3, 3) of :attr:`joints`.
         A non-finite rotation gives NaN for its digit."""
         R = np.asarray(R_local, dtype=float)
-        d = _log(self._open_T @ R)
+        d = so3_log(self._open_T @ R)
         v = np.where(self._signed, np.einsum("...kc,kc->...k", d, self._step), np.linalg.norm(d, axis=-1))
         return {side: None if A is None else v @ A.T for side, A in self._A.items()}

@@ -20,9 +20,9 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from lta_control.types import HandPose, OperatorFrame
+from mocap_adapters.so3 import so3_exp, so3_log
 
 __all__ = ["OneEuroConfig", "OneEuroPose", "PoseFilter"]
 
@@ -71,10 +71,10 @@ class OneEuroPose:
         dp = pose.position - self.p
         self.speed += ad * (float(np.linalg.norm(dp)) / dt - self.speed)
         self.p = self.p + _alpha(c.min_cutoff_hz + c.beta * self.speed, dt) * dp
-        w = Rotation.from_matrix(self.R.T @ pose.rotation).as_rotvec()
+        w = so3_log(self.R.T @ pose.rotation)
         self.rate += ad * (float(np.linalg.norm(w)) / dt - self.rate)
         a = _alpha(c.min_cutoff_hz + c.beta * self.rate, dt)
-        self.R = self.R @ Rotation.from_rotvec(a * w).as_matrix()
+        self.R = self.R @ so3_exp(a * w)
         self.t = t
         return HandPose(self.p.copy(), self.R.copy())
 
