@@ -18,6 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from app.calibration import (
+    PROMPT_S,
+    SETTLE_S,
     CalibrationError,
     OperatorCalibration,
     derive_calibration,
@@ -26,9 +28,6 @@ from app.calibration import (
 )
 from lta_control.types import DIGITS
 from mocap_adapters.bvh import BvhError, load_bvh
-
-PROMPT_S = 3.0
-SETTLE_S = 1.0
 
 __all__ = ["PROMPT_S", "calibrate_file", "calibrate_live", "parse_window", "summary"]
 

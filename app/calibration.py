@@ -54,6 +54,10 @@ __all__ = [
 ]
 
 VERSION = 1
+#: Live calibration: seconds per prompt ("open both hands", "make two fists"), and the first
+#: part of each that is not used (the operator is still moving).
+PROMPT_S = 3.0
+SETTLE_S = 1.0
 MIN_TRAVEL_DEG = 15.0
 MIN_HALF_BAND = 0.12
 MAX_HALF_BAND = 0.3

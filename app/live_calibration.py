@@ -14,8 +14,7 @@ import time
 
 import numpy as np
 
-from app.calibrate import PROMPT_S, SETTLE_S
-from app.calibration import CalibrationError, OperatorCalibration, derive_calibration
+from app.calibration import PROMPT_S, SETTLE_S, CalibrationError, OperatorCalibration, derive_calibration
 from mocap_adapters.bvh import BvhClip
 
 PROMPTS = ("open both hands", "make two fists")
