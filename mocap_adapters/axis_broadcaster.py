@@ -75,19 +75,26 @@ class AxisBroadcaster:
             raise BroadcastError(f"--speed must be > 0, got {self.speed}")
         if self.datagram_bytes is not None and self.datagram_bytes < 1:
             raise BroadcastError(f"--datagram-bytes must be >= 1, got {self.datagram_bytes}")
-        rows = self.clip.values[self.clip.valid]
-        if self.frames is not None:
-            rows = rows[: self.frames]
-        if len(rows) == 0:
-            raise BroadcastError(f"{self.clip.path}: no valid motion frame to stream")
-        disp = self.clip.n_channels == 6 * len(self.clip.joints)
-        if self.fmt == "string":
-            self._records = [string_record(r) for r in rows]
-        else:
-            self._records = [binary_record(r, k, disp) for k, r in enumerate(rows)]
+        self._records = self._encode(self.clip)
         self.sent = 0
         self.stop_event = threading.Event()
         self.done = threading.Event()  # the last frame went out (never with ``loop``)
+
+    def _encode(self, clip: BvhClip) -> list[bytes]:
+        rows = clip.values[clip.valid]
+        if self.frames is not None:
+            rows = rows[: self.frames]
+        if len(rows) == 0:
+            raise BroadcastError(f"{clip.path}: no valid motion frame to stream")
+        disp = clip.n_channels == 6 * len(clip.joints)
+        if self.fmt == "string":
+            return [string_record(r) for r in rows]
+        return [binary_record(r, k, disp) for k, r in enumerate(rows)]
+
+    def switch_to(self, clip: BvhClip) -> None:
+        """Stream ``clip`` (same hierarchy) from the next pass of the loop on: what the
+        operator does next (tests of prompted calibration)."""
+        self._records = self._encode(clip)
 
     @property
     def period_s(self) -> float:

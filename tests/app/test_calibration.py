@@ -159,7 +159,7 @@ def test_live_calibration_over_tcp_follows_its_prompts(template) -> None:
     def say(msg: str) -> None:
         said.append(msg)
         code = "00000" if "open" in msg else "11111"
-        b._records = AxisBroadcaster(clips[code], fmt="binary")._records
+        b.switch_to(clips[code])
 
     try:
         cal = calibrate_live("127.0.0.1", b.port, PN_PART1, say=say, prompt_s=0.8, settle_s=0.4)
