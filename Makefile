@@ -36,6 +36,7 @@ bench: install browser
 	$(PY) bench/serve_guard.py --json out/bench_serve_guard.json
 	$(PY) bench/gait_tick.py --json out/bench_gait_tick.json
 	$(PY) bench/gait_transitions.py --json out/bench_gait_transitions.json
+	$(PY) bench/mocap_latency.py --json out/bench_mocap_latency.json
 
 # The README's console screenshot, taken by the console test in headless Chromium.
 screenshot: install browser
