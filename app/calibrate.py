@@ -29,6 +29,9 @@ from app.calibration import (
 from lta_control.types import DIGITS
 from mocap_adapters.bvh import BvhError, load_bvh
 
+#: A window whose flexion varies more than this (std) was probably not a held posture.
+NOISY_STD = 0.1
+
 __all__ = ["PROMPT_S", "calibrate_file", "calibrate_live", "parse_window", "summary"]
 
 
@@ -67,12 +70,14 @@ def calibrate_live(
     say: Callable[[str], None] = print,
     prompt_s: float = PROMPT_S,
     settle_s: float = SETTLE_S,
+    transport: str = "tcp",
 ) -> OperatorCalibration:
-    """Prompt the operator over a live Axis stream and derive the calibration."""
+    """Prompt the operator over a live Axis stream (TCP client, or UDP bound to host:port)
+    and derive the calibration."""
     from mocap_adapters.axis_stream import AxisLiveSource
 
     clip = load_bvh(template)
-    src = AxisLiveSource(host, port, clip)
+    src = AxisLiveSource(host, port, clip, transport=transport)
     lock = threading.Lock()
     rows: list[tuple[float, np.ndarray]] = []
 
@@ -112,6 +117,15 @@ def calibrate_live(
 def summary(cal: OperatorCalibration) -> str:
     """Per hand and digit: open/fist flexion of the samples and the thresholds."""
     lines = [f"calibration from {cal.source}"]
+    spread = max(
+        float(np.nanmax(np.maximum(cal.open_flexion[s][:, 1], cal.fist_flexion[s][:, 1])))
+        for s in cal.close_above
+    )
+    if spread > NOISY_STD:
+        lines.append(
+            f"  WARNING: a window is not still (flexion std up to {spread:.2f}); the hysteresis was "
+            "widened to cover it. If the hands moved in it, choose windows inside the held postures."
+        )
     for side in ("left", "right"):
         if side not in cal.close_above:
             continue
@@ -136,14 +150,20 @@ def run(
         cal = calibrate_file(
             Path(mocap[len("replay:") :]), parse_window(open_w, "open"), parse_window(fist_w, "fist")
         )
-    elif mocap.startswith("axis:"):
-        host, sep, port = mocap[len("axis:") :].rpartition(":")
+    elif mocap.startswith(("axis:", "axis-udp:")):
+        udp = mocap.startswith("axis-udp:")
+        host, sep, port = mocap.split(":", 1)[1].rpartition(":")
+        if udp and not sep:
+            host, sep = "127.0.0.1", ":"
         if not sep or not host or not port.isdigit():
-            raise CalibrationError(f"--mocap axis:HOST:PORT: cannot read host and port from {mocap!r}")
+            raise CalibrationError(f"--mocap axis:HOST:PORT | axis-udp:[HOST:]PORT: cannot read {mocap!r}")
         from app.serve_input import DEFAULT_LIVE_TEMPLATE
 
-        cal = calibrate_live(host, int(port), template or DEFAULT_LIVE_TEMPLATE)
+        tr = "udp" if udp else "tcp"
+        cal = calibrate_live(host, int(port), template or DEFAULT_LIVE_TEMPLATE, transport=tr)
     else:
-        raise CalibrationError(f"--mocap must be replay:FILE.bvh or axis:HOST:PORT, got {mocap!r}")
+        raise CalibrationError(
+            f"--mocap must be replay:FILE.bvh, axis:HOST:PORT or axis-udp:[HOST:]PORT, got {mocap!r}"
+        )
     save_calibration(cal, out)
     return cal

@@ -186,3 +186,13 @@ def test_serve_input_takes_the_calibration_and_the_udp_spec(calibrated) -> None:
         live.close()
     with pytest.raises(InputError, match="axis-udp"):
         ServeInput.open("axis-udp:host:notaport")
+
+
+def test_a_window_that_spans_a_posture_change_is_flagged(calibrated) -> None:
+    from app.calibrate import calibrate_file, summary
+
+    calib = calibrated[0].parent / "calib.bvh"  # open 0-1.5 s, fists 1.5-3 s
+    still = calibrate_file(calib, (0.4, 1.4), (1.9, 2.9))
+    moving = calibrate_file(calib, (0.4, 1.4), (1.3, 2.9))  # starts before the fists are made
+    assert "WARNING" not in summary(still) and "WARNING: a window is not still" in summary(moving)
+    assert min(moving.open_below["left"]) < min(still.open_below["left"])  # the band was widened
