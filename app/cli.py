@@ -7,6 +7,8 @@ Subcommands:
     record            record teleoperated episodes into a LeRobot v3.0 dataset, headless
     dataset           check a dataset, or replay an episode's actions (app/dataset/commands.py)
     serve             start the operator console: MuJoCo in real time, browser UI, prints the URL
+    calibrate         record an operator's open hands and fists, write a calibration TOML
+    mocap-serve       stream a BVH file like the Axis software (TCP server / UDP sender)
 """
 
 from __future__ import annotations
@@ -62,6 +64,7 @@ def _replay_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--duration", type=float, help="stop after this many simulated seconds (default: clip + 1 s)"
     )
+    p.add_argument("--calibration", type=Path, help="operator calibration TOML (lta-console calibrate)")
     p.add_argument(
         "--controller",
         choices=("wbc", "direct"),
@@ -117,6 +120,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
                 trace=args.trace,
                 duration_s=args.duration,
                 rerun=rerun,
+                calibration=args.calibration,
             )
         )
     except (ReplayError, BvhError, KeyError) as exc:
@@ -195,6 +199,7 @@ def _load_serve_config(args: argparse.Namespace):
     import dataclasses
     import tomllib
 
+    from app.serve_input import MocapFilterConfig
     from app.service import ServeConfig
     from lta_control.teleop.config import TeleopConfig
 
@@ -205,6 +210,17 @@ def _load_serve_config(args: argparse.Namespace):
         except (OSError, tomllib.TOMLDecodeError) as exc:
             raise ValueError(f"{args.config}: {exc}") from exc
         teleop = data.pop("teleop", {})
+        mocap = data.get("mocap")
+        if isinstance(mocap, dict):  # a [mocap] table: source, template and the hand-pose filter
+            data.pop("mocap")
+            for key, target in (("source", "mocap"), ("template", "mocap_template")):
+                if key in mocap:
+                    data[target] = mocap.pop(key)
+            fknown = {f.name for f in dataclasses.fields(MocapFilterConfig)}
+            for k in mocap:
+                if k not in fknown:
+                    raise ValueError(f"{args.config}: unknown key mocap.{k!r}; known: {sorted(fknown)}")
+            data["mocap_filter"] = MocapFilterConfig(**mocap)
         known = {f.name for f in dataclasses.fields(ServeConfig)} - {"teleop"}
         tknown = {f.name for f in dataclasses.fields(TeleopConfig)}
         for k in data:
@@ -216,7 +232,8 @@ def _load_serve_config(args: argparse.Namespace):
         cfg = dataclasses.replace(cfg, **data, teleop=dataclasses.replace(TeleopConfig(), **teleop))
     if args.rerun:
         cfg.rerun = tuple(args.rerun)
-    for name in ("robot", "backend", "mocap", "mocap_template", "host", "port", "status_port", "duration_s"):
+    names = ("robot", "backend", "mocap", "mocap_template", "calibration", "host", "port", "status_port")
+    for name in (*names, "duration_s"):
         v = getattr(args, name)
         if v is not None:
             setattr(cfg, name, v)
@@ -296,6 +313,51 @@ def cmd_serve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _calibrate_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("calibrate", help="record open hands and fists, write an operator calibration TOML")
+    p.add_argument(
+        "--mocap", required=True, help="replay:FILE.bvh | axis:HOST:PORT (timed prompts, 3 s each)"
+    )
+    p.add_argument("--open", dest="open_w", help="A:B seconds of the clip where both hands are open")
+    p.add_argument("--fist", dest="fist_w", help="C:D seconds of the clip where both hands are fists")
+    p.add_argument("--out", type=Path, required=True, help="calibration TOML to write")
+    p.add_argument(
+        "--mocap-template", dest="mocap_template", type=Path, help="live: the avatar's BVH hierarchy"
+    )
+
+
+def _mocap_serve_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("mocap-serve", help="stream a BVH file like Axis Neuron (TCP server or UDP sender)")
+    p.add_argument("clip", type=Path, help="BVH file to stream")
+    p.add_argument("--tcp", type=int, help="listen on this TCP port (0: any free port, printed)")
+    p.add_argument("--udp", help="send datagrams to HOST:PORT")
+    p.add_argument("--format", choices=("string", "binary"), default="string", help="Axis record format")
+    p.add_argument("--loop", action="store_true", help="start again after the last frame")
+    p.add_argument("--speed", type=float, default=1.0, help="clip seconds per second")
+    p.add_argument("--host", default="127.0.0.1", help="TCP bind address (default 127.0.0.1)")
+    p.add_argument("--datagram-bytes", dest="datagram_bytes", type=int, help="UDP: split records at N bytes")
+
+
+def cmd_mocap_serve(args: argparse.Namespace) -> int:
+    from app.mocap_serve import main as mocap_serve
+
+    return mocap_serve(args)
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from app.calibrate import run, summary
+    from app.calibration import CalibrationError
+
+    try:
+        cal = run(args.mocap, args.open_w, args.fist_w, args.out, args.mocap_template)
+    except CalibrationError as exc:
+        print(f"lta-console calibrate: {exc}", file=sys.stderr)
+        return 2
+    print(summary(cal))
+    print(f"wrote {args.out}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="lta-console", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -303,6 +365,8 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     _replay_parser(sub)
     _walk_parser(sub)
+    _calibrate_parser(sub)
+    _mocap_serve_parser(sub)
     sub.add_parser("robots", help="list the robots in the registry")
     s = sub.add_parser("serve", help="start the operator console (MuJoCo in real time + browser UI)")
     s.add_argument("--robot", default=None, help=f"one of {registry.names()} (default {registry.DEFAULT})")
@@ -310,7 +374,8 @@ def main(argv: list[str] | None = None) -> int:
     s.add_argument(
         "--mocap",
         default=None,
-        help="virtual (default) | replay:FILE.bvh | axis:HOST:PORT (live Axis BVH broadcast over TCP)",
+        help="virtual (default) | replay:FILE.bvh | axis:HOST:PORT (live Axis BVH broadcast over TCP) | "
+        "axis-udp:[HOST:]PORT (its UDP broadcast, received on HOST, default 127.0.0.1)",
     )
     s.add_argument(
         "--mocap-template",
@@ -318,6 +383,7 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="BVH file with the streamed avatar's hierarchy (axis:, default: the PN-style sample skeleton)",
     )
+    s.add_argument("--calibration", default=None, help="operator calibration TOML (lta-console calibrate)")
     s.add_argument("--host", default=None, help="bind address (default 127.0.0.1)")
     s.add_argument("--port", type=int, default=None, help="console port (default 8080)")
     s.add_argument("--status-port", dest="status_port", type=int, default=None, help="JSON status port")
@@ -342,7 +408,14 @@ def main(argv: list[str] | None = None) -> int:
         return dataset_commands.cmd_record(args, _rerun_targets(args, "record"))
     if args.command == "dataset":
         return dataset_commands.cmd_dataset(args)
-    handler = {"replay": cmd_replay, "robots": cmd_robots, "serve": cmd_serve, "walk": cmd_walk}[args.command]
+    handler = {
+        "replay": cmd_replay,
+        "robots": cmd_robots,
+        "serve": cmd_serve,
+        "walk": cmd_walk,
+        "calibrate": cmd_calibrate,
+        "mocap-serve": cmd_mocap_serve,
+    }[args.command]
     return handler(args)
 
 

@@ -8,14 +8,18 @@ the control loop's thread: commands reach it through the service's queue.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
+from app.calibration import CalibrationError, OperatorCalibration, check_skeleton, load_calibration
+from app.live_calibration import CalibrationSession
 from lta_control.errors import LtaError
 from lta_control.types import OperatorFrame
 from mocap_adapters.axis_stream import AxisLiveSource, LiveStatus, restamp
 from mocap_adapters.bvh import BvhError, load_bvh
 from mocap_adapters.bvh_source import BvhReplaySource
 from mocap_adapters.frame_converter import FrameConverter
+from mocap_adapters.one_euro import OneEuroConfig, PoseFilter
 from mocap_adapters.skeleton import check_drivable
 from mocap_adapters.virtual_hands import VirtualHands
 
@@ -28,13 +32,42 @@ class InputError(LtaError):
     """A mocap spec or file that cannot drive the robot (the message names it)."""
 
 
+@dataclass
+class MocapFilterConfig:
+    """``[mocap]`` table of the serve TOML: ``filter`` "none" or "one_euro" (hand poses), and
+    the One-Euro parameters ``min_cutoff_hz`` (Hz) and ``beta`` (s/m), see mocap_adapters.one_euro."""
+
+    filter: str = "none"
+    min_cutoff_hz: float = 1.0
+    beta: float = 0.5
+
+    def make(self) -> PoseFilter | None:
+        if self.filter == "none":
+            return None
+        if self.filter != "one_euro":
+            raise InputError(f"[mocap] filter must be 'none' or 'one_euro', got {self.filter!r}")
+        try:
+            return PoseFilter(OneEuroConfig(self.min_cutoff_hz, self.beta))
+        except ValueError as exc:
+            raise InputError(f"[mocap] {exc}") from exc
+
+
 class ServeInput:
     """Virtual hands, or a BVH clip (looped by default), or a live Axis stream."""
 
     def __init__(self, replay: BvhReplaySource | None = None, clip_path: Path | None = None,
-                 live: AxisLiveSource | None = None) -> None:  # fmt: skip
+                 live: AxisLiveSource | None = None,
+                 calibration: OperatorCalibration | None = None) -> None:  # fmt: skip
         self.hands = VirtualHands()
         self.replay, self.clip_path, self.live = replay, clip_path, live
+        #: The operator calibration in use (None: the skeleton's defaults).
+        self.calibration = calibration
+        self._live_seq = 0
+        #: One-Euro filter of the hand poses of replayed and live frames (None: off).
+        self.filter: PoseFilter | None = None
+        #: The console's calibration in progress (None: none) and its outcome for the service.
+        self.session: CalibrationSession | None = None
+        self.calibration_changed = False
         self.mirror = False
         self.loop_replay = True
         self.paused = False
@@ -43,21 +76,34 @@ class ServeInput:
         self.error: str | None = None  # the last clip that failed to load (file:line: reason)
 
     @classmethod
-    def open(cls, spec: str, template: str | None = None) -> ServeInput:
-        """``virtual``, ``replay:FILE`` or ``axis:HOST:PORT`` (``template``: the streamed
-        avatar's BVH hierarchy)."""
+    def open(
+        cls, spec: str, template: str | None = None, calibration: str | Path | None = None
+    ) -> ServeInput:
+        """``virtual``, ``replay:FILE``, ``axis:HOST:PORT`` (TCP) or ``axis-udp:[HOST:]PORT``
+        (UDP, bound to HOST, default 127.0.0.1); ``template``: the streamed avatar's BVH
+        hierarchy; ``calibration``: an operator calibration TOML."""
+        cal = None
+        if calibration is not None:
+            try:
+                cal = load_calibration(Path(calibration))
+            except CalibrationError as exc:
+                raise InputError(str(exc)) from exc
         if spec == "virtual":
-            return cls()
+            return cls(calibration=cal)
         if spec.startswith("replay:"):
             path = Path(spec[len("replay:") :])
             clip = load_bvh(path)
             reason = check_drivable(clip)
             if reason is not None:
                 raise InputError(f"{path}: {reason}")
-            return cls(replay=BvhReplaySource(clip), clip_path=path)
-        if spec.startswith("axis:"):
-            return cls(live=_open_live(spec, template))
-        raise InputError(f"--mocap must be 'virtual', 'replay:FILE' or 'axis:HOST:PORT', got {spec!r}")
+            return cls(replay=BvhReplaySource(clip, references=_refs(cal, clip, path)), clip_path=path,
+                       calibration=cal)  # fmt: skip
+        if spec.startswith(("axis:", "axis-udp:")):
+            return cls(live=_open_live(spec, template, cal), calibration=cal)
+        raise InputError(
+            "--mocap must be 'virtual', 'replay:FILE', 'axis:HOST:PORT' or 'axis-udp:[HOST:]PORT', "
+            f"got {spec!r}"
+        )
 
     @property
     def source(self) -> str:
@@ -90,7 +136,9 @@ class ServeInput:
             if self.clip_path is not None:
                 self.load(self.clip_path)
             if self.live is not None:
-                self.live.converter = FrameConverter(self.live.template, mirror=self.mirror)
+                self.live.converter = FrameConverter(
+                    self.live.template, mirror=self.mirror, references=self.live.references
+                )
         elif kind == "loop":
             self.loop_replay = bool(value)
         elif kind == "pause":
@@ -100,11 +148,57 @@ class ServeInput:
         elif kind in ("seek", "seek_by") and self.replay is not None:
             t = float(value) + (self.replay_t if kind == "seek_by" else 0.0)  # type: ignore[arg-type]
             self.replay_t = min(max(t, 0.0), self.replay.duration)
+        elif kind == "calibrate":
+            self.start_calibration()
         elif kind == "load":
             if value is None:
                 self.replay, self.clip_path = None, None  # back to the virtual hands
             else:
                 self.load(Path(value))  # type: ignore[arg-type]
+
+    def start_calibration(self) -> None:
+        """Begin the console's timed open / fist prompts on the live stream or the clip."""
+        if self.live is not None:
+            self.session = CalibrationSession(self.live.template, f"live {self.live.status().address}")
+            self.live.row_sink = self.session.add
+        elif self.replay is not None:
+            self.session = CalibrationSession(self.replay.clip, f"replay {self.clip_path}")
+        else:
+            self.error = "calibrate: the virtual hands need no calibration (start with a suit or a clip)"
+
+    def _calibration_step(self) -> None:
+        s = self.session
+        assert s is not None
+        if self.replay is not None and self.live is None:
+            k = min(round(self.replay_t / self.replay.frame_time), self.replay.frames - 1)
+            if self.replay.valid[k]:
+                s.add(self.replay.clip.values[k])
+        if not s.finished:
+            return
+        self.session = None
+        if self.live is not None:
+            self.live.row_sink = None
+        try:
+            cal = s.result()
+        except CalibrationError as exc:
+            self.error = f"calibrate: {exc}"
+            return
+        self.calibration, self.calibration_changed, self.error = cal, True, None
+        if self.live is not None:
+            self.live.references = cal.references
+            self.live.converter = FrameConverter(
+                self.live.template, mirror=self.mirror, references=cal.references
+            )
+        if self.clip_path is not None:
+            t = self.replay_t
+            self.load(self.clip_path)  # the clip's flexion with the new references
+            self.replay_t = t
+
+    @property
+    def prompt(self) -> str | None:
+        """The calibration prompt to show, or None."""
+        s = self.session
+        return None if s is None else s.prompt()
 
     def load(self, path: Path) -> None:
         """Switch the input to a BVH clip; a bad file leaves the input as it was and
@@ -114,7 +208,8 @@ class ServeInput:
             reason = check_drivable(clip, mirror=self.mirror)
             if reason is not None:
                 raise InputError(f"{path}: {reason}")
-            self.replay = BvhReplaySource(clip, mirror=self.mirror)
+            refs = _refs(self.calibration, clip, path, strict=False)
+            self.replay = BvhReplaySource(clip, mirror=self.mirror, references=refs)
         except Exception as exc:  # BvhError, InputError, OSError: keep running, tell the operator
             self.error = str(exc)
             return
@@ -122,10 +217,21 @@ class ServeInput:
 
     def frame(self, t: float, dt: float) -> OperatorFrame | None:
         """The operator frame for the tick at ``t`` (s), ``dt`` after the last; None when
-        there is nothing fresh (stale stream, paused, clip ended): the controller holds."""
+        there is nothing fresh (stale stream, paused, clip ended, calibrating): the controller holds."""
+        if self.session is not None:
+            if self.replay is not None and self.live is None and not self.paused:
+                self.replay_t = (self.replay_t + dt * self.replay_speed) % max(self.replay.duration, 1e-9)
+            self._calibration_step()
+            return None
         if self.live is not None:
-            f = self.live.latest()  # None when stale: the controller holds the robot (TS0)
-            return None if f is None or self.paused else restamp(f, t)
+            # Each frame once: between frames (and once the stream stops) the controller
+            # gets None and holds the robot (TS0) after its stream timeout.
+            item = self.live.newest()
+            if item is None or self.paused or item[0] == self._live_seq:
+                return None
+            self._live_seq = item[0]
+            f = restamp(item[1], t)
+            return f if self.filter is None else self.filter(f)
         if self.replay is None:
             return self.hands.frame_at(t)
         if self.paused:
@@ -137,9 +243,10 @@ class ServeInput:
                 return None  # the clip ended: no more frames, TS0 after the stream timeout
             self.replay_t = 0.0  # loop
         f = self.replay.frame_at(self.replay_t)
-        return OperatorFrame(
+        f = OperatorFrame(
             t, f.right_hand, f.left_hand, f.head_rotation, f.right_flexion, f.left_flexion, f.valid
         )
+        return f if self.filter is None else self.filter(f)
 
     def age_s(self, live: LiveStatus | None) -> float:
         """Seconds since the last fresh frame (inf: none, or paused)."""
@@ -148,10 +255,28 @@ class ServeInput:
         return 0.0 if not self.paused else float("inf")
 
 
-def _open_live(spec: str, template: str | None) -> AxisLiveSource:
-    host, sep, port = spec[len("axis:") :].rpartition(":")
-    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
-        raise InputError(f"--mocap axis:HOST:PORT: cannot read host and port from {spec!r}")
+def _refs(cal: OperatorCalibration | None, clip, path: Path, strict: bool = True):
+    """The calibration's references if its joints are in ``clip``; None: the defaults.
+    ``strict``: a calibration of another skeleton is an error (else the defaults are used)."""
+    if cal is None:
+        return None
+    try:
+        check_skeleton(cal, clip, str(path))
+    except CalibrationError as exc:
+        if strict:
+            raise InputError(str(exc)) from exc
+        return None
+    return cal.references
+
+
+def _open_live(spec: str, template: str | None, cal: OperatorCalibration | None = None) -> AxisLiveSource:
+    udp = spec.startswith("axis-udp:")
+    host, sep, port = spec.split(":", 1)[1].rpartition(":")
+    if udp and not sep:
+        host, sep = "127.0.0.1", ":"
+    if not sep or not host or not port.isdigit() or not 0 <= int(port) < 65536:
+        form = "axis-udp:[HOST:]PORT" if udp else "axis:HOST:PORT"
+        raise InputError(f"--mocap {form}: cannot read host and port from {spec!r}")
     path = Path(template) if template else DEFAULT_LIVE_TEMPLATE
     try:
         clip = load_bvh(path)
@@ -160,4 +285,5 @@ def _open_live(spec: str, template: str | None) -> AxisLiveSource:
     reason = check_drivable(clip)
     if reason is not None:
         raise InputError(f"mocap template {path}: {reason}")
-    return AxisLiveSource(host, int(port), clip).start()
+    refs = _refs(cal, clip, path)
+    return AxisLiveSource(host, int(port), clip, transport="udp" if udp else "tcp", references=refs).start()

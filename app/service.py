@@ -18,9 +18,10 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from app.backends.registry import UnknownBackendError, open_backend
+from app.calibration import apply_thresholds
 from app.loop.clocks import PacedClock
 from app.loop.runner import ControlLoop, TickRecord
-from app.serve_input import InputError, ServeInput
+from app.serve_input import InputError, MocapFilterConfig, ServeInput
 from app.snapshot import Snapshot
 from lta_control.errors import LtaError
 from lta_control.teleop.config import TeleopConfig
@@ -55,6 +56,10 @@ class ServeConfig:
     backend: str = "mujoco"  # app.backends.registry.BACKENDS
     mocap: str = "virtual"
     mocap_template: str | None = None
+    #: Operator calibration TOML (``lta-console calibrate``); None: the skeleton's defaults.
+    calibration: str | None = None
+    #: ``[mocap]`` table: hand-pose filtering (``filter = "one_euro"``, ``min_cutoff_hz``, ``beta``).
+    mocap_filter: MocapFilterConfig = field(default_factory=MocapFilterConfig)
     host: str = "127.0.0.1"
     port: int = 8080
     status_port: int | None = None
@@ -101,10 +106,12 @@ class ControlService:
         self.cfg = cfg
         self.desc = registry.get(cfg.robot)
         try:
-            self.input = ServeInput.open(cfg.mocap, cfg.mocap_template)
+            self.input = ServeInput.open(cfg.mocap, cfg.mocap_template, cfg.calibration)
+            self.input.filter = cfg.mocap_filter.make()
         except InputError as exc:
             raise ServiceError(str(exc)) from exc
         self.ctl = TeleopController(self.desc, cfg.teleop)
+        self._apply_calibration()
         q0 = self.ctl.frames.home_q()
         q0_pin = np.concatenate([q0[:7], self.ctl.frames.joints_of(q0)])
         try:
@@ -112,6 +119,7 @@ class ControlService:
         except UnknownBackendError as exc:
             raise ServiceError(str(exc)) from exc
         self._commands: queue.SimpleQueue = queue.SimpleQueue()
+        self._last_frame: OperatorFrame | None = None
         self._thread: threading.Thread | None = None
         self._snapshot: Snapshot | None = None
         self.estop = False
@@ -207,6 +215,38 @@ class ControlService:
                 self.ctl.config.mu_position = float(value)  # type: ignore[arg-type]
             else:
                 self.input.command(kind, value)
+                if kind == "mirror":
+                    self._apply_calibration()
+
+    def _hands(self) -> dict:
+        """Per hand the live flexion (0 open .. 1 closed) and the decoder's thresholds, the
+        active calibration and the prompt of one in progress: the console's flexion bars."""
+        inp, sel, f = self.input, self.ctl.selector, self._last_frame
+        refs = None
+        if inp.live is not None:
+            refs = inp.live.converter.references
+        elif inp.replay is not None:
+            refs = inp.replay.references
+        ref = None if refs is None else next((r for r in refs.values() if r is not None), None)
+        out: dict = {
+            "calibration": inp.calibration.label if inp.calibration is not None else None,
+            "references": None if ref is None else ref.source,
+            "prompt": inp.prompt,
+        }
+        for side, dec in (("left", sel.left), ("right", sel.right)):
+            flex = None if f is None else getattr(f, f"{side}_flexion")
+            out[side] = {
+                "flexion": None if flex is None else [round(float(x), 3) for x in flex],
+                "close_above": list(dec.close_above),
+                "open_below": list(dec.open_below),
+            }
+        return out
+
+    def _apply_calibration(self) -> None:
+        """The operator calibration's hysteresis on the controller's digit decoders."""
+        cal = self.input.calibration
+        if cal is not None:
+            apply_thresholds(cal, self.ctl.selector.left, self.ctl.selector.right, self.input.mirror)
 
     def _tune(self, name: str, value: float) -> None:
         """Set a TeleopConfig weight/gain; gains also retune the running task at once,
@@ -238,7 +278,13 @@ class ControlService:
         """Drain the console's commands, then the operator frame for this tick (none while
         the e-stop holds: the replay clock stands still)."""
         self._apply_commands()
-        return None if self.estop else self.input.frame(t, self.clock.period_s)
+        frame = None if self.estop else self.input.frame(t, self.clock.period_s)
+        if self.input.calibration_changed:  # the console's Calibrate finished
+            self.input.calibration_changed = False
+            self._apply_calibration()
+        if frame is not None:
+            self._last_frame = frame
+        return frame
 
     def step(self, t: float, state: MeasuredState, frame: OperatorFrame | None) -> JointCommand:
         """The service's controller: the teleop controller, or the damped hold while the
@@ -362,6 +408,7 @@ class ControlService:
             mocap_source=inp.source,
             live=None if live is None else asdict(live),
             loop_replay=inp.loop_replay,
+            hands=self._hands(),
         )
         if self.on_publish is not None:
             self.on_publish(self._snapshot)
