@@ -5,6 +5,7 @@ Subcommands:
     robots            list the robots in the registry
     walk              walk the simulated robot headless (gait scheduler, estimator, metrics)
     serve             start the operator console: MuJoCo in real time, browser UI, prints the URL
+    robot-sim         the MuJoCo robot as its own process behind Zenoh (what --backend zenoh drives)
 """
 
 from __future__ import annotations
@@ -40,6 +41,63 @@ def _replay_parser(sub: argparse._SubParsersAction) -> None:
         default="wbc",
         help="wbc: thesis IK-WBC; direct: EE-only IK baseline (thesis Fig. 3.5)",
     )
+    _link_flags(p)
+
+
+def _link_flags(p: argparse.ArgumentParser, backend_default: str | None = "mujoco") -> None:
+    """--backend, --connect / --listen, --zenoh-config, --robot-id, --view-only (issue 13)."""
+    p.add_argument(
+        "--backend", default=backend_default, help="mujoco (in-process simulation) | zenoh (robot over Zenoh)"
+    )
+    p.add_argument("--connect", action="append", default=[], help="Zenoh endpoint, e.g. tcp/127.0.0.1:7447")
+    p.add_argument("--listen", action="append", default=[], help="Zenoh endpoint to listen on")
+    p.add_argument("--zenoh-config", dest="zenoh_config", type=Path, help="Zenoh JSON5 configuration file")
+    p.add_argument("--robot-id", dest="robot_id", help="key prefix lta/<robot_id>/ (default: --robot)")
+    p.add_argument("--view-only", dest="view_only", action="store_true", help="watch, never claim control")
+
+
+def _link_options(args: argparse.Namespace):
+    from app.backends.options import BackendOptions
+
+    return BackendOptions(
+        connect=tuple(args.connect),
+        listen=tuple(args.listen),
+        zenoh_config=args.zenoh_config,
+        view_only=args.view_only,
+        robot_id=args.robot_id,
+    )
+
+
+def _robot_sim_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("robot-sim", help="the MuJoCo robot in real time behind Zenoh (the robot side)")
+    p.add_argument("--robot", default=registry.DEFAULT, help=f"one of {registry.names()}")
+    p.add_argument("--robot-id", dest="robot_id", help="key prefix lta/<robot_id>/ (default: --robot)")
+    p.add_argument("--listen", action="append", default=[], help="Zenoh endpoint (tcp/127.0.0.1:7447)")
+    p.add_argument("--zenoh-config", dest="zenoh_config", help="Zenoh JSON5 configuration file")
+    p.add_argument("--status-port", dest="status_port", type=int, help="serve GET /state on 127.0.0.1:P")
+    p.add_argument("--watchdog-ms", dest="watchdog_ms", type=float, default=50.0, help="run -> damping after")
+    p.add_argument("--rate", type=float, default=1000.0, help="PD loop and state rate, Hz")
+
+
+def cmd_robot_sim(args: argparse.Namespace) -> int:
+    from app.backends.zenoh_session import LinkConfigError
+    from app.robot.robot_sim import RobotSimConfig, run_robot_sim
+
+    try:
+        return run_robot_sim(
+            RobotSimConfig(
+                robot=args.robot,
+                robot_id=args.robot_id,
+                listen=tuple(args.listen) or ("tcp/127.0.0.1:7447",),
+                zenoh_config=args.zenoh_config,
+                status_port=args.status_port,
+                watchdog_ms=args.watchdog_ms,
+                rate_hz=args.rate,
+            )
+        )
+    except (LinkConfigError, KeyError, ValueError) as exc:
+        print(f"lta-console robot-sim: {exc}", file=sys.stderr)
+        return 2
 
 
 def _print_summary(report: dict) -> None:
@@ -58,6 +116,9 @@ def _print_summary(report: dict) -> None:
         "deadline_misses",
         "realtime_factor",
         "mocap",
+        "backend",
+        "link",
+        "paced",
     )
     brief = {k: report[k] for k in keys if k in report}
     brief["strategies"] = " -> ".join(s["name"] for s in report["strategies"])
@@ -70,7 +131,9 @@ def _write_report(path: Path, report: dict) -> None:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
+    from app.backends.registry import UnknownBackendError
     from app.replay import ReplayConfig, ReplayError, run_replay
+    from lta_control.errors import LtaError
     from mocap_adapters.bvh import BvhError
 
     if not args.clip.is_file():
@@ -86,9 +149,11 @@ def cmd_replay(args: argparse.Namespace) -> int:
                 mirror=args.mirror,
                 trace=args.trace,
                 duration_s=args.duration,
+                backend=args.backend,
+                link=_link_options(args),
             )
         )
-    except (ReplayError, BvhError, KeyError) as exc:
+    except (ReplayError, BvhError, KeyError, UnknownBackendError, LtaError) as exc:
         print(f"lta-console replay: {exc}", file=sys.stderr)
         return 2
     if args.report:
@@ -267,6 +332,7 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     _replay_parser(sub)
     _walk_parser(sub)
+    _robot_sim_parser(sub)
     sub.add_parser("robots", help="list the robots in the registry")
     s = sub.add_parser("serve", help="start the operator console (MuJoCo in real time + browser UI)")
     s.add_argument("--robot", default=None, help=f"one of {registry.names()} (default {registry.DEFAULT})")
@@ -298,7 +364,13 @@ def main(argv: list[str] | None = None) -> int:
         "--token", default=None, help="browsers must enter it to command (generated for remote hosts)"
     )
     args = parser.parse_args(argv)
-    handler = {"replay": cmd_replay, "robots": cmd_robots, "serve": cmd_serve, "walk": cmd_walk}[args.command]
+    handler = {
+        "replay": cmd_replay,
+        "robots": cmd_robots,
+        "serve": cmd_serve,
+        "walk": cmd_walk,
+        "robot-sim": cmd_robot_sim,
+    }[args.command]
     return handler(args)
 
 

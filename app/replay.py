@@ -4,18 +4,29 @@ Fixed-rate loop in simulated time: every controller period (2 ms) the mocap
 source is sampled at ``t · speed``, the controller computes a command, and the
 simulation runs its 1 kHz PD for one period. Not paced to the wall clock (the
 report gives the real-time factor); the operator console paces the same loop.
+
+On a remote robot (``--backend zenoh``) the robot runs in real time by itself, so the
+loop is paced to the wall clock (``PacedClock``, sleeping through the slack) and its
+controller is wrapped in the console-side link watchdog (``app.link_guard``); the report
+then also has ``backend``, ``link`` (round trips, rejected messages, alarms) and
+``paced`` (deadline misses of the wall-clock loop).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from app.backends.mujoco_sim import MujocoSim
-from app.loop.clocks import SimClock
+from app.backends.base import Backend, SimulatedBackend
+from app.backends.options import BackendOptions
+from app.backends.registry import open_backend
+from app.link_guard import LinkGuard
+from app.loop.clocks import PacedClock, SimClock
 from app.loop.runner import ControlLoop, TickRecord
 from app.metrics import TickInfo
 from app.metrics_worker import InlineMetrics, MetricsProcess, MetricsSetup
@@ -60,6 +71,8 @@ class ReplayConfig:
     duration_s: float | None = None
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
     metrics_process: bool = True
+    backend: str = "mujoco"  # app.backends.registry.BACKENDS
+    link: BackendOptions = field(default_factory=BackendOptions)
 
 
 def _strategies(transitions: list[tuple[str, float]], t_end: float) -> list[dict]:
@@ -118,7 +131,7 @@ class _MetricsSink:
 
 
 class _ObserverSink:
-    def __init__(self, observer: Callable, ctl: TeleopController, sim: MujocoSim, dt: float) -> None:
+    def __init__(self, observer: Callable, ctl: TeleopController, sim: Backend, dt: float) -> None:
         self.observer, self.ctl, self.sim, self.dt = observer, ctl, sim, dt
 
     def on_tick(self, rec: TickRecord) -> bool:
@@ -127,7 +140,7 @@ class _ObserverSink:
 
 
 def run_replay(
-    cfg: ReplayConfig, observer: Callable[[float, TeleopController, MujocoSim], None] | None = None
+    cfg: ReplayConfig, observer: Callable[[float, TeleopController, Backend], None] | None = None
 ) -> dict:
     """Run the replay; returns the report dict. Raises ReplayError for undrivable clips.
 
@@ -145,7 +158,6 @@ def run_replay(
     desc = registry.get(cfg.robot)
     ctl = (TeleopController if cfg.controller == "wbc" else DirectController)(desc, cfg.teleop)
     q0 = ctl.frames.home_q()
-    sim = MujocoSim(desc, np.concatenate([q0[:7], ctl.frames.joints_of(q0)]))
     dt = cfg.teleop.dt
     clip_s = clip_source.duration / cfg.speed
     total = cfg.duration_s if cfg.duration_s is not None else clip_s + cfg.tail_s
@@ -156,19 +168,50 @@ def run_replay(
         metrics = MetricsProcess(setup, nq=7 + len(desc.joints), nj=len(desc.joints))
     else:
         metrics = InlineMetrics(setup)
-    source = _BlockSource(clip_source, dt, cfg.speed, n_ticks)
-    sinks: list = [_MetricsSink(metrics, ctl, dt)]
-    if observer is not None:
-        sinks.append(_ObserverSink(observer, ctl, sim, dt))
-    clock = SimClock(dt, n_ticks)
     try:
-        ControlLoop(sim, ctl, source, clock, sinks).run()
-        summary = metrics.finish()  # waits for the worker's last batch: inside the timed span
-        wall = clock.stop_timer()
+        sim = open_backend(cfg.backend, desc, np.concatenate([q0[:7], ctl.frames.joints_of(q0)]), cfg.link)
     except BaseException:
         if isinstance(metrics, MetricsProcess):
             metrics.close()
         raise
+    source = _BlockSource(clip_source, dt, cfg.speed, n_ticks)
+    sinks: list = [_MetricsSink(metrics, ctl, dt)]
+    if observer is not None:
+        sinks.append(_ObserverSink(observer, ctl, sim, dt))
+    simulated = isinstance(sim, SimulatedBackend)
+    clock: SimClock | PacedClock
+    guard: LinkGuard | None = None
+    if simulated:
+        clock, controller = SimClock(dt, n_ticks), ctl
+    else:
+        # A real robot runs by itself: tick on the wall clock, sleep through the slack.
+        clock = PacedClock(dt, rest_s=0.0, max_cpu_share=1.0, spin=False, max_ticks=n_ticks)
+        guard = controller = LinkGuard(ctl, sim, cfg.link.stale_s)  # type: ignore[arg-type]
+    wall0 = time.perf_counter()
+    remote = None
+    try:
+        ControlLoop(sim, controller, source, clock, sinks).run()
+        if guard is not None:
+            assert isinstance(clock, PacedClock)
+            remote = {
+                "backend": cfg.backend,
+                "link": sim.link_status() | {"alarms": dataclasses.asdict(guard.alarms)},  # type: ignore[attr-defined]
+                "paced": {
+                    "ticks": clock.ticks,
+                    "deadline_misses": clock.deadline_misses,
+                    "skipped_periods": clock.skipped_periods,
+                    "work_us": clock.timing().get("work_us"),
+                },
+            }
+            sim.close()  # release control at once: the robot holds instead of tripping
+        summary = metrics.finish()  # waits for the worker's last batch: inside the timed span
+        wall = clock.stop_timer() if isinstance(clock, SimClock) else time.perf_counter() - wall0
+    except BaseException:
+        if isinstance(metrics, MetricsProcess):
+            metrics.close()
+        raise
+    finally:
+        sim.close()
     valid = source.valid
     report = {
         "robot": desc.name,
@@ -189,4 +232,6 @@ def run_replay(
             "dropouts": _count_dropouts(valid, dt, cfg.teleop.stream_timeout_s),
         },
     }
+    if remote is not None:
+        report.update(remote)
     return report

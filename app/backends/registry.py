@@ -8,6 +8,7 @@ import numpy as np
 
 from app.backends.base import Backend
 from app.backends.mujoco_sim import MujocoSim
+from app.backends.options import BackendOptions
 from lta_control.errors import LtaError
 from robots.description import RobotDescription
 
@@ -16,17 +17,27 @@ class UnknownBackendError(LtaError):
     """``--backend`` names no registered backend (the message lists them)."""
 
 
-#: name -> factory(description, initial pinocchio configuration [base xyz, quat xyzw, joints])
-BACKENDS: dict[str, Callable[[RobotDescription, np.ndarray], Backend]] = {
-    "mujoco": lambda desc, q0: MujocoSim(desc, q0),
+def _zenoh(desc: RobotDescription, q0: np.ndarray, opts: BackendOptions) -> Backend:
+    from app.backends.zenoh_backend import ZenohBackend  # only where a robot is remote
+
+    return ZenohBackend(desc, q0, opts)
+
+
+#: name -> factory(description, initial pinocchio configuration [base xyz, quat xyzw, joints],
+#: how to reach it)
+BACKENDS: dict[str, Callable[[RobotDescription, np.ndarray, BackendOptions], Backend]] = {
+    "mujoco": lambda desc, q0, opts: MujocoSim(desc, q0),
+    "zenoh": _zenoh,
 }
 
 
-def open_backend(name: str, desc: RobotDescription, q0: np.ndarray) -> Backend:
+def open_backend(
+    name: str, desc: RobotDescription, q0: np.ndarray, opts: BackendOptions | None = None
+) -> Backend:
     """A connected backend ``name`` for ``desc``, starting (in simulation) at ``q0``."""
     factory = BACKENDS.get(name)
     if factory is None:
         raise UnknownBackendError(f"--backend {name!r}: choose one of {sorted(BACKENDS)}")
-    backend = factory(desc, q0)
+    backend = factory(desc, q0, opts or BackendOptions())
     backend.connect()
     return backend

@@ -9,7 +9,8 @@ Every message is ``header (32 B) | body | CRC-32 (4 B)``::
 
 Bodies (n = joint count; arrays in the robot's joint order, f64 unless said):
 
-- STATE (robot → consoles): robot time, mode u8, contact bits u8, 2 pad bytes, holder
+- STATE (robot → consoles): robot time, mode u8, contact bits u8, trip reason u8 (why
+  the robot last went to damping: 0 none, 1 watchdog, 2 e-stop, 3 holder vanished), pad, holder
   session u32, echoed command seq u64 and its send time (the commander's clock, so a
   console measures round trips on its own clock), base position (3), quaternion x-y-z-w
   (4), linear velocity (3, world), angular velocity (3, world), gyro (3), accelerometer
@@ -43,8 +44,8 @@ SCHEMA_VERSION = 1
 MAGIC = b"LTAW"
 HEADER = struct.Struct("<4sBBHIIQd")
 CRC = struct.Struct("<I")
-#: STATE's fixed part: robot time, mode, contact bits, pad, holder, echoed seq and stamp.
-_STATE_FIX = struct.Struct("<dBBHIQd")
+#: STATE's fixed part: robot time, mode, contact bits, trip reason, pad, holder, echoed seq, stamp.
+_STATE_FIX = struct.Struct("<dBBBxIQd")
 _STATE_VEC = 23  # base pos 3, quat 4, lin vel 3, ang vel 3, gyro 3, acc 3, foot forces 4
 _MODE = struct.Struct("<B7x")
 _INFO_FIX = struct.Struct("<dd")
@@ -72,6 +73,15 @@ class WireMode(enum.IntEnum):
     RUN = 0
     DAMPING = 1
     HOLD = 2
+
+
+class TripReason(enum.IntEnum):
+    """Why the robot last switched to damping (STATE's reason byte)."""
+
+    NONE = 0
+    WATCHDOG = 1
+    ESTOP = 2
+    HOLDER_LOST = 3
 
 
 class WireError(LtaError):
@@ -148,6 +158,7 @@ class StateMessage:
     holder: int
     cmd_seq: int
     cmd_stamp: float
+    reason: TripReason = TripReason.NONE
 
 
 class StateEncoder:
@@ -169,6 +180,7 @@ class StateEncoder:
         cmd_seq: int,
         cmd_stamp: float,
         stamp: float,
+        reason: TripReason = TripReason.NONE,
     ) -> bytes:
         """One STATE message for ``m`` (the next sequence number), as bytes."""
         self.seq += 1
@@ -179,7 +191,7 @@ class StateEncoder:
         bits = 0
         for i, c in enumerate(m.foot_contact):
             bits |= int(bool(c)) << i
-        _STATE_FIX.pack_into(buf, HEADER.size, m.t, mode, bits, 0, holder, cmd_seq, cmd_stamp)
+        _STATE_FIX.pack_into(buf, HEADER.size, m.t, mode, bits, reason, holder, cmd_seq, cmd_stamp)
         v[0:3], v[3:7], v[7:10], v[10:13] = m.base_pos, m.base_quat, m.base_lin_vel, m.base_ang_vel
         imu = m.imu
         if imu is not None:
@@ -202,11 +214,11 @@ def decode_state(buf: bytes, n: int) -> StateMessage:
     h = decode_header(buf, n)
     if h.kind is not Kind.STATE:
         raise WireError(f"expected STATE, got {h.kind.name}")
-    t, mode, bits, _, holder, cmd_seq, cmd_stamp = _STATE_FIX.unpack_from(buf, HEADER.size)
+    t, mode, bits, reason, holder, cmd_seq, cmd_stamp = _STATE_FIX.unpack_from(buf, HEADER.size)
     try:
-        wmode = WireMode(mode)
+        wmode, wreason = WireMode(mode), TripReason(reason)
     except ValueError:
-        raise WireError(f"STATE: unknown mode {mode}") from None
+        raise WireError(f"STATE: unknown mode {mode} or trip reason {reason}") from None
     v = np.frombuffer(buf, _F8, _STATE_VEC + 3 * n, HEADER.size + _STATE_FIX.size)
     k = _STATE_VEC
     if not (math.isfinite(t) and np.isfinite(v[0:13]).all() and np.isfinite(v[k : k + 2 * n]).all()):
@@ -224,7 +236,7 @@ def decode_state(buf: bytes, n: int) -> StateMessage:
         imu=ImuSample(gyro=v[13:16], acc=v[16:19]),
         foot_force=v[19:23],
     )
-    return StateMessage(h, state, wmode, holder, cmd_seq, cmd_stamp)
+    return StateMessage(h, state, wmode, holder, cmd_seq, cmd_stamp, wreason)
 
 
 # -- CMD ------------------------------------------------------------------------------------

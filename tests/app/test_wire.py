@@ -47,12 +47,13 @@ def test_state_round_trips_every_field_with_its_echo_and_mode():
     rng = np.random.default_rng(0)
     m = _state(rng)
     enc = wire.StateEncoder(N, session=77)
-    buf = enc.encode(m, wire.WireMode.DAMPING, holder=5, cmd_seq=41, cmd_stamp=3.5, stamp=100.25)
+    buf = enc.encode(m, wire.WireMode.DAMPING, 5, 41, 3.5, 100.25, wire.TripReason.WATCHDOG)
     assert len(buf) == wire.message_len(wire.state_body_len(N))
     msg = wire.decode_state(buf, N)
     assert (msg.header.kind, msg.header.seq, msg.header.session, msg.header.stamp) == (
         wire.Kind.STATE, 1, 77, 100.25)  # fmt: skip
-    assert (msg.mode, msg.holder, msg.cmd_seq, msg.cmd_stamp) == (wire.WireMode.DAMPING, 5, 41, 3.5)
+    assert (msg.mode, msg.holder, msg.cmd_seq, msg.cmd_stamp, msg.reason) == (
+        wire.WireMode.DAMPING, 5, 41, 3.5, wire.TripReason.WATCHDOG)  # fmt: skip
     s = msg.state
     assert s.t == m.t
     for a, b in [(s.base_pos, m.base_pos), (s.base_quat, m.base_quat), (s.q, m.q), (s.dq, m.dq),
