@@ -10,6 +10,7 @@ from collections.abc import Iterator
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import pytest
+from robot_sim_helpers import STARTED as ROBOTS
 from serve_helpers import STARTED
 
 
@@ -20,3 +21,12 @@ def _no_orphaned_service() -> Iterator[None]:
     for s in STARTED[n:]:
         s.close()
     del STARTED[n:]
+
+
+@pytest.fixture(autouse=True)
+def _no_orphaned_robot() -> Iterator[None]:
+    n = len(ROBOTS)
+    yield
+    for r in ROBOTS[n:]:
+        r.close()
+    del ROBOTS[n:]

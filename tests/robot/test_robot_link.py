@@ -1,0 +1,206 @@
+"""The robot over Zenoh, between real processes on loopback: ``lta-console robot-sim``
+(MuJoCo in real time behind Zenoh) and consoles (``ZenohBackend``, ``replay --backend
+zenoh``). Watchdogs, rejected messages, joint-name checks and single-controller
+arbitration. Nothing here asserts on wall-clock time: reaction times are the robot's own
+report, waits poll a condition (``serve_helpers.wait_until``)."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import threading
+
+import numpy as np
+import pytest
+import zenoh
+from robot_sim_helpers import RobotSim
+from serve_helpers import CLIP, REPO, free_port, run_cli, wait_until
+
+from app.backends import wire
+from app.backends.options import BackendOptions
+from app.backends.zenoh_backend import RobotLinkError, ZenohBackend
+from app.backends.zenoh_session import open_session
+from app.link_guard import LinkGuard
+from app.loop.clocks import PacedClock
+from app.loop.runner import ControlLoop
+from app.robot.robot_sim import home_configuration
+from lta_control.types import JointCommand, MeasuredState
+from robots import registry
+
+DESC = registry.get("b1_z1")
+
+
+class _Stand:
+    """The simplest controller: the home pose with the description's gains."""
+
+    def __init__(self) -> None:
+        n = len(DESC.joints)
+        q = home_configuration(DESC)[7:]
+        gains = np.array([j.kp for j in DESC.joints]), np.array([j.kd for j in DESC.joints])
+        self.cmd = JointCommand(q, np.zeros(n), np.zeros(n), *gains)
+
+    def step(self, t: float, state: MeasuredState, command: object) -> JointCommand:
+        return self.cmd
+
+
+def _backend(robot: RobotSim, **kw) -> ZenohBackend:
+    b = ZenohBackend(DESC, home_configuration(DESC), BackendOptions(connect=(robot.endpoint,), **kw))
+    b.connect()
+    return b
+
+
+def test_the_sample_clip_over_zenoh_visits_the_same_strategies_with_comparable_errors(tmp_path):
+    robot = RobotSim()
+    zr, mr = tmp_path / "zenoh.json", tmp_path / "mujoco.json"
+    p = run_cli("replay", str(CLIP), "--backend", "zenoh", "--connect", robot.endpoint, "--report", str(zr))
+    assert p.returncode == 0, p.stderr
+    robot_state = robot.state()
+    p = run_cli("replay", str(CLIP), "--report", str(mr))
+    assert p.returncode == 0, p.stderr
+    z, m = json.loads(zr.read_text()), json.loads(mr.read_text())
+    assert [s["name"] for s in z["strategies"]] == [s["name"] for s in m["strategies"]]
+    assert not z["fell"] and not m["fell"] and z["joint_limit_violations"] == 0
+    # comparable: the same tracking within a few mm (a real-time robot, sampled 2 ms apart)
+    assert z["ee_tracking_error_mm"]["median"] < m["ee_tracking_error_mm"]["median"] + 2.0
+    assert z["com_margin_mm"]["min"] > 0.5 * m["com_margin_mm"]["min"]
+    link = z["link"]
+    assert link["holds_control"] and link["rtt_ms"]["n"] > 1000 and link["rejected"]["malformed"] == 0
+    assert z["paced"]["ticks"] == round(z["sim_time_s"] / 0.002)
+    # the robot applied the commands (and ended holding: the replay released control)
+    assert robot_state["commands"] > 0.9 * z["paced"]["ticks"] and robot_state["mode"] == "hold"
+    assert robot_state["holder"] is None
+
+
+def test_killing_the_controller_damps_the_robot_within_100_ms():
+    robot = RobotSim()
+    ctl = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "replay", str(CLIP), "--backend", "zenoh", "--connect",
+         robot.endpoint, "--duration", "60"],
+        cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    try:
+        wait_until(lambda: (s := robot.state())["mode"] == "run" and s["commands"] > 200, "the robot runs")
+        ctl.send_signal(signal.SIGKILL)
+        ctl.wait(30)
+        s = wait_until(lambda: (s := robot.state())["mode"] == "damping" and s, "the robot damps")
+    finally:
+        ctl.kill()
+    assert s["watchdog_trips"] == 1 and s["last_trip_reason"] in ("watchdog", "holder_lost")
+    assert 0 <= s["last_trip_reaction_ms"] < 100.0
+    assert wait_until(lambda: robot.state()["holder"] is None, "control is free again") is True
+
+
+def test_stopping_the_robot_holds_the_controller_then_both_recover():
+    robot = RobotSim()
+    backend = _backend(robot)
+    guard = LinkGuard(_Stand(), backend, stale_s=0.1)
+    clock = PacedClock(0.002, 0.0, 1.0, spin=False)
+    loop = ControlLoop(backend, guard, lambda t: None, clock)
+    th = threading.Thread(target=loop.run, daemon=True)
+    th.start()
+    try:
+        wait_until(lambda: robot.state()["mode"] == "run", "the robot runs")
+        robot.proc.send_signal(signal.SIGSTOP)
+        wait_until(lambda: guard.alarms.alarm is not None, "the console raises its stale-state alarm")
+        held = guard.alarms.held_ticks
+        wait_until(lambda: guard.alarms.held_ticks > held + 10, "the console holds")
+        robot.proc.send_signal(signal.SIGCONT)
+        s = wait_until(
+            lambda: guard.alarms.alarm is None and (s := robot.state())["mode"] == "run" and s,
+            "the link and the robot recover",
+        )
+    finally:
+        robot.proc.send_signal(signal.SIGCONT)
+        clock.stop()
+        th.join(30)
+        backend.close()
+    assert guard.alarms.stale_events >= 1 and guard.alarms.longest_stale_ms > 100.0
+    # a watchdog trip on the robot (its loop saw the old command first) was re-engaged
+    assert guard.alarms.reengages >= s["watchdog_trips"]
+    assert s["holder"] is not None
+
+
+def test_mismatched_joint_names_refuse_to_start_with_a_clear_message():
+    robot = RobotSim("--robot-id", "b1_z1", robot="anymal_kinova")
+    p = run_cli("replay", str(CLIP), "--backend", "zenoh", "--connect", robot.endpoint, "--duration", "1")
+    assert p.returncode == 2
+    assert "disagree with the b1_z1 description" in p.stderr and "Refusing to start" in p.stderr
+    assert robot.state()["commands"] == 0
+
+
+def test_corrupted_duplicated_and_replayed_messages_are_dropped_and_counted_on_both_sides():
+    robot = RobotSim()
+    console_ep = f"tcp/127.0.0.1:{free_port()}"  # peers do not route: the forger reaches both
+    backend = _backend(robot, listen=(console_ep,))
+    raw = open_session(BackendOptions(connect=(robot.endpoint, console_ep)))
+    try:
+        n = backend.n
+        enc = wire.CommandEncoder(n, backend.session_id)  # as if the holder sent them
+        cmd = _Stand().cmd
+        pub = raw.declare_publisher(backend.keys.cmd)
+        enc.seq = 99
+        good = enc.encode(cmd, 0.0)  # seq 100
+        enc.seq = 89
+        late = enc.encode(cmd, 0.0)  # seq 90: overtaken
+        enc.seq = 4
+        old = enc.encode(cmd, 0.0)  # seq 5: a replay
+        bad = bytearray(good)
+        bad[40] ^= 0x10
+        stranger = wire.CommandEncoder(n, backend.session_id ^ 1).encode(cmd, 0.0)
+        for msg in (good, good, late, old, bytes(bad), b"junk", stranger):
+            pub.put(msg)
+        r = wait_until(
+            lambda: (s := robot.state())["rejected"]["malformed"] >= 2 and s["not_holder"] >= 1 and s,
+            "the robot counts what it dropped",
+        )
+        assert r["rejected"] == {"stale": 1, "duplicate": 1, "out_of_order": 1, "malformed": 2}
+        assert r["commands"] == 1  # only seq 100 was applied
+        # the console's side: a forged state stream under the robot's session
+        spub = raw.declare_publisher(backend.keys.state)
+        sm = backend.read()
+        senc = wire.StateEncoder(n, backend.robot_session)
+        senc.seq = 1  # far behind the robot's own sequence
+        forged = senc.encode(sm, wire.WireMode.RUN, 0, 0, 0.0, 0.0)
+        bad_state = bytearray(forged)
+        bad_state[-1] ^= 0xFF
+        for msg in (forged, bytes(bad_state), b""):
+            spub.put(msg)
+        rej = backend.rejected
+        wait_until(
+            lambda: rej.malformed >= 2 and rej.stale >= 1, f"the console counts what it dropped: {rej}"
+        )
+        assert rej.malformed == 2 and rej.stale == 1
+    finally:
+        raw.close()
+        backend.close()
+
+
+def test_one_controller_at_a_time_while_view_only_consoles_watch():
+    robot = RobotSim()
+    a = _backend(robot, console="console-A")
+    try:
+        with pytest.raises(RobotLinkError, match="controlled by 'console-A'"):
+            _backend(robot, console="console-B")
+        viewer = _backend(robot, console="viewer", view_only=True)
+        n0 = viewer.states
+        wait_until(lambda: viewer.states > n0 + 50, "the viewer sees the robot's state")
+        assert not viewer.holds_control and a.holds_control
+        viewer.send(_Stand().cmd)  # a view-only console publishes nothing
+        s = robot.state()
+        assert s["holder"]["name"] == "console-A" and s["not_holder"] == 0 and len(s["consoles"]) == 2
+        viewer.close()
+    finally:
+        a.close()
+    wait_until(lambda: robot.state()["holder"] is None, "A released control")
+    b = _backend(robot, console="console-B")
+    assert b.holds_control
+    b.close()
+
+
+def test_an_unreachable_robot_is_named_with_its_endpoint():
+    opts = BackendOptions(connect=("tcp/127.0.0.1:9",), connect_timeout_s=0.5)
+    with pytest.raises(RobotLinkError, match=r"no robot 'b1_z1'.*tcp/127.0.0.1:9"):
+        ZenohBackend(DESC, home_configuration(DESC), opts).connect()
+    assert zenoh is not None
