@@ -14,7 +14,6 @@ import threading
 
 import numpy as np
 import pytest
-import zenoh
 from robot_sim_helpers import RobotSim
 from serve_helpers import CLIP, REPO, free_port, run_cli, wait_until
 
@@ -203,4 +202,3 @@ def test_an_unreachable_robot_is_named_with_its_endpoint():
     opts = BackendOptions(connect=("tcp/127.0.0.1:9",), connect_timeout_s=0.5)
     with pytest.raises(RobotLinkError, match=r"no robot 'b1_z1'.*tcp/127.0.0.1:9"):
         ZenohBackend(DESC, home_configuration(DESC), opts).connect()
-    assert zenoh is not None
