@@ -186,11 +186,13 @@ def _walk_parser(sub: argparse._SubParsersAction) -> None:
         help="what the controller sees: the state estimator (default) or the simulator's state",
     )
     p.add_argument("--report", type=Path, help="write the report JSON here")
+    _link_flags(p)
 
 
 def cmd_walk(args: argparse.Namespace) -> int:
     from app.velocity_profile import ProfileError, parse
     from app.walk import WalkConfig, WalkError, check, run_walk
+    from lta_control.errors import LtaError
 
     if args.duration <= 0:
         print(f"lta-console walk: --duration must be > 0, got {args.duration}", file=sys.stderr)
@@ -202,11 +204,13 @@ def cmd_walk(args: argparse.Namespace) -> int:
         seed=args.seed,
         method=args.method,
         state_source=args.state_source,
+        backend=args.backend,
+        link=_link_options(args),
     )
     try:
         check(cfg)
         report = run_walk(cfg, parse(args.profile, args.duration))
-    except (ProfileError, WalkError, KeyError) as exc:
+    except (ProfileError, WalkError, KeyError, LtaError) as exc:
         print(f"lta-console walk: {exc}", file=sys.stderr)
         return 2
     if args.report:
@@ -237,7 +241,7 @@ def _load_serve_config(args: argparse.Namespace):
         except (OSError, tomllib.TOMLDecodeError) as exc:
             raise ValueError(f"{args.config}: {exc}") from exc
         teleop = data.pop("teleop", {})
-        known = {f.name for f in dataclasses.fields(ServeConfig)} - {"teleop"}
+        known = {f.name for f in dataclasses.fields(ServeConfig)} - {"teleop", "link"}
         tknown = {f.name for f in dataclasses.fields(TeleopConfig)}
         for k in data:
             if k not in known:
@@ -252,6 +256,7 @@ def _load_serve_config(args: argparse.Namespace):
             setattr(cfg, name, v)
     if args.no_realtime:
         cfg.realtime = False
+    cfg.link = _link_options(args)
     return cfg
 
 
@@ -336,7 +341,7 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("robots", help="list the robots in the registry")
     s = sub.add_parser("serve", help="start the operator console (MuJoCo in real time + browser UI)")
     s.add_argument("--robot", default=None, help=f"one of {registry.names()} (default {registry.DEFAULT})")
-    s.add_argument("--backend", default=None, help="robot backend: mujoco (default; in-process simulation)")
+    _link_flags(s, backend_default=None)
     s.add_argument(
         "--mocap",
         default=None,

@@ -14,6 +14,7 @@ never re-engaged here.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from typing import Generic, Protocol, TypeVar
@@ -21,7 +22,8 @@ from typing import Generic, Protocol, TypeVar
 import numpy as np
 
 from app.backends import wire
-from app.backends.base import BackendMode
+from app.backends.base import Backend, BackendMode, SimulatedBackend
+from app.loop.clocks import PacedClock, SimClock
 from lta_control.controller import Controller
 from lta_control.types import JointCommand, MeasuredState
 
@@ -100,3 +102,32 @@ class LinkGuard(Generic[C]):
             a.reengages += 1
         self._last = cmd = self.inner.step(t, state, command)
         return cmd
+
+
+def clock_and_controller(
+    backend: Backend, controller: Controller[C], period_s: float, n_ticks: int, stale_s: float
+) -> tuple[SimClock | PacedClock, Controller[C], LinkGuard[C] | None]:
+    """A simulated backend: ticks back to back (``SimClock``), the controller as it is. A
+    remote robot runs by itself: ticks on the wall clock (``PacedClock``, sleeping through
+    the slack) and the controller behind a :class:`LinkGuard`."""
+    if isinstance(backend, SimulatedBackend):
+        return SimClock(period_s, n_ticks), controller, None
+    clock = PacedClock(period_s, rest_s=0.0, max_cpu_share=1.0, spin=False, max_ticks=n_ticks)
+    guard = LinkGuard(controller, backend, stale_s)  # type: ignore[arg-type]
+    return clock, guard, guard
+
+
+def remote_report(name: str, backend: Backend, guard: LinkGuard, clock: PacedClock) -> dict:
+    """The report fields of a run on a remote robot: the link's figures (round trips,
+    rejected messages, the robot's mode), the guard's alarms and the paced loop's misses."""
+    status = backend.link_status() if hasattr(backend, "link_status") else {}
+    return {
+        "backend": name,
+        "link": status | {"alarms": dataclasses.asdict(guard.alarms)},
+        "paced": {
+            "ticks": clock.ticks,
+            "deadline_misses": clock.deadline_misses,
+            "skipped_periods": clock.skipped_periods,
+            "work_us": clock.timing().get("work_us"),
+        },
+    }

@@ -14,19 +14,17 @@ then also has ``backend``, ``link`` (round trips, rejected messages, alarms) and
 
 from __future__ import annotations
 
-import dataclasses
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from app.backends.base import Backend, SimulatedBackend
+from app.backends.base import Backend
 from app.backends.options import BackendOptions
 from app.backends.registry import open_backend
-from app.link_guard import LinkGuard
-from app.loop.clocks import PacedClock, SimClock
+from app.link_guard import clock_and_controller, remote_report
+from app.loop.clocks import PacedClock
 from app.loop.runner import ControlLoop, TickRecord
 from app.metrics import TickInfo
 from app.metrics_worker import InlineMetrics, MetricsProcess, MetricsSetup
@@ -178,34 +176,16 @@ def run_replay(
     sinks: list = [_MetricsSink(metrics, ctl, dt)]
     if observer is not None:
         sinks.append(_ObserverSink(observer, ctl, sim, dt))
-    simulated = isinstance(sim, SimulatedBackend)
-    clock: SimClock | PacedClock
-    guard: LinkGuard | None = None
-    if simulated:
-        clock, controller = SimClock(dt, n_ticks), ctl
-    else:
-        # A real robot runs by itself: tick on the wall clock, sleep through the slack.
-        clock = PacedClock(dt, rest_s=0.0, max_cpu_share=1.0, spin=False, max_ticks=n_ticks)
-        guard = controller = LinkGuard(ctl, sim, cfg.link.stale_s)  # type: ignore[arg-type]
-    wall0 = time.perf_counter()
+    clock, controller, guard = clock_and_controller(sim, ctl, dt, n_ticks, cfg.link.stale_s)
     remote = None
     try:
         ControlLoop(sim, controller, source, clock, sinks).run()
         if guard is not None:
             assert isinstance(clock, PacedClock)
-            remote = {
-                "backend": cfg.backend,
-                "link": sim.link_status() | {"alarms": dataclasses.asdict(guard.alarms)},  # type: ignore[attr-defined]
-                "paced": {
-                    "ticks": clock.ticks,
-                    "deadline_misses": clock.deadline_misses,
-                    "skipped_periods": clock.skipped_periods,
-                    "work_us": clock.timing().get("work_us"),
-                },
-            }
+            remote = remote_report(cfg.backend, sim, guard, clock)
             sim.close()  # release control at once: the robot holds instead of tripping
         summary = metrics.finish()  # waits for the worker's last batch: inside the timed span
-        wall = clock.stop_timer() if isinstance(clock, SimClock) else time.perf_counter() - wall0
+        wall = clock.stop_timer()
     except BaseException:
         if isinstance(metrics, MetricsProcess):
             metrics.close()

@@ -17,7 +17,10 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from app.backends.base import SimulatedBackend
+from app.backends.options import BackendOptions
 from app.backends.registry import UnknownBackendError, open_backend
+from app.link_guard import LinkGuard
 from app.loop.clocks import PacedClock
 from app.loop.runner import ControlLoop, TickRecord
 from app.serve_input import InputError, ServeInput
@@ -88,6 +91,8 @@ class ServeConfig:
     #: need a fixed amount of work whatever the host's speed.
     max_ticks: int | None = None
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
+    #: How to reach a remote robot (``--backend zenoh``: ``--connect``, ``--zenoh-config``, ...).
+    link: BackendOptions = field(default_factory=BackendOptions)
 
 
 class ControlService:
@@ -106,8 +111,8 @@ class ControlService:
         q0 = self.ctl.frames.home_q()
         q0_pin = np.concatenate([q0[:7], self.ctl.frames.joints_of(q0)])
         try:
-            self.backend = open_backend(cfg.backend, self.desc, q0_pin)
-        except UnknownBackendError as exc:
+            self.backend = open_backend(cfg.backend, self.desc, q0_pin, cfg.link)
+        except (UnknownBackendError, LtaError) as exc:
             raise ServiceError(str(exc)) from exc
         self._commands: queue.SimpleQueue = queue.SimpleQueue()
         self._thread: threading.Thread | None = None
@@ -128,6 +133,7 @@ class ControlService:
         self._published_tick = 0
         self.loop_hz = 0.0
         self.error: str | None = None  # last loop exception (the loop holds the robot)
+        self.guard: LinkGuard | None = None  # the link watchdog of a remote robot
         self._timing: dict = {}
         self.on_publish: Callable[[Snapshot], None] | None = None  # called in the loop thread
         self._publish(self.backend.read())
@@ -261,9 +267,16 @@ class ControlService:
             self._published_tick = self.clock.ticks
         return False
 
+    def emergency_hold(self) -> None:
+        """TS0 at once (the link guard's hold on a stale remote robot)."""
+        self.ctl.emergency_hold()
+
     def _run(self) -> None:
         self._published_tick = 0
-        loop = ControlLoop(self.backend, self, self._source, self.clock, (self,))
+        controller = self
+        if not isinstance(self.backend, SimulatedBackend):  # a remote robot: hold on a stale link
+            controller = self.guard = LinkGuard(self, self.backend, self.cfg.link.stale_s)  # type: ignore[arg-type,assignment]
+        loop = ControlLoop(self.backend, controller, self._source, self.clock, (self,))
         try:
             loop.run()
             self._publish(self.backend.read())
@@ -328,7 +341,10 @@ class ControlService:
             ticks=self.ticks,
             deadline_misses=self.deadline_misses,
             qp_failures=ctl.qp_failures,
-            last_error=self.error or inp.error or ctl.last_error,
+            last_error=(self.guard.alarms.alarm if self.guard is not None else None)
+            or self.error
+            or inp.error
+            or ctl.last_error,
             mocap_age_s=inp.age_s(live),
             ee_error_mm=ee_err,
             replay_t=inp.replay_t if inp.replay is not None else None,

@@ -14,10 +14,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from app.loop.clocks import SimClock
+from app.link_guard import clock_and_controller, remote_report
 from app.loop.runner import ControlLoop, TickRecord
 from app.velocity_profile import ProfileSample, VelocityProfile
-from app.walk_config import GAIT_CHOICES, MIN_STRIDE_S, WalkConfig, WalkError, check, seeded_start
+from app.walk_config import GAIT_CHOICES, MIN_STRIDE_S, WalkConfig, WalkError, check, start
 from app.walk_crawl import run_crawl
 from app.walk_recorder import SensorNoise, WalkRecorder
 from lta_control.estimation.state_estimator import EstimatorConfig, StateEstimator
@@ -41,7 +41,7 @@ def run_walk(cfg: WalkConfig, profile: VelocityProfile) -> dict:
     wcfg = cfg.walker
     wcfg = WalkerConfig(**{**wcfg.__dict__, "scheduler": {**wcfg.scheduler, "method": method}})
     walker = KinematicWalker(desc, wcfg)
-    q0, sim, friction = seeded_start(desc, walker.frames, rng)
+    q0, sim, friction = start(cfg, desc, walker.frames, rng)
     walker.reset(q0)
     est = StateEstimator(desc, EstimatorConfig(dt=wcfg.dt))
     est.reset(q0[:3].copy(), q0[3:7].copy())
@@ -57,8 +57,14 @@ def run_walk(cfg: WalkConfig, profile: VelocityProfile) -> dict:
     dt = wcfg.dt
     rec = WalkRecorder(model, walker.frames.iq, walker.frames.iv, metrics, walker.nominal_height, dt)
     ctl = EstimatedWalker(walker, est, SensorNoise(rng, cfg), cfg.state_source == "estimator", fixed)
-    clock = SimClock(dt, round(cfg.duration_s / dt))
-    ControlLoop(sim, ctl, profile.at, clock, [_WalkSink(ctl, rec)]).run()
+    clock, controller, guard = clock_and_controller(
+        sim, ctl, dt, round(cfg.duration_s / dt), cfg.link.stale_s
+    )
+    try:
+        ControlLoop(sim, controller, profile.at, clock, [_WalkSink(ctl, rec)]).run()
+        remote = None if guard is None else remote_report(cfg.backend, sim, guard, clock)  # type: ignore[arg-type]
+    finally:
+        sim.close()
     wall = clock.stop_timer()
     sched = walker.scheduler
     records = [*sched.transitions, *([sched.open_transition] if sched.in_transition else [])]
@@ -71,7 +77,7 @@ def run_walk(cfg: WalkConfig, profile: VelocityProfile) -> dict:
         }
         for a, b, t0, t1 in records
     ]
-    return rec.report(
+    report = rec.report(
         {
             "robot": desc.name,
             "gait": cfg.gait,
@@ -89,6 +95,7 @@ def run_walk(cfg: WalkConfig, profile: VelocityProfile) -> dict:
         walker.qp_failures,
         wall,
     )
+    return report if remote is None else report | remote
 
 
 class EstimatedWalker:

@@ -6,7 +6,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.backends.base import Backend
 from app.backends.mujoco_sim import MujocoSim
+from app.backends.options import BackendOptions
+from app.backends.registry import open_backend
 from lta_control.errors import LtaError
 from lta_control.gait.gait_table import Gait
 from lta_control.gait.scheduler import TransitionMethod
@@ -37,6 +40,8 @@ class WalkConfig:
     acc_noise: float = 0.02  # m/s²
     encoder_noise: float = 1e-4  # rad
     walker: WalkerConfig = field(default_factory=WalkerConfig)
+    backend: str = "mujoco"  # app.backends.registry.BACKENDS; zenoh: a robot over Zenoh
+    link: BackendOptions = field(default_factory=BackendOptions)
 
 
 def seeded_start(desc, frames, rng: np.random.Generator) -> tuple[np.ndarray, MujocoSim, float]:
@@ -47,6 +52,21 @@ def seeded_start(desc, frames, rng: np.random.Generator) -> tuple[np.ndarray, Mu
     friction = float(rng.uniform(0.7, 1.0))
     sim.scale_floor_friction(friction)
     return q0, sim, friction
+
+
+def start(
+    cfg: WalkConfig, desc, frames, rng: np.random.Generator
+) -> tuple[np.ndarray, Backend, float | None]:
+    """The walk's start: in simulation :func:`seeded_start`; on a remote robot (it has its
+    own floor and pose) the robot's measured configuration, floor friction unknown (None)."""
+    if cfg.backend == "mujoco":
+        return seeded_start(desc, frames, rng)
+    q0 = frames.home_q()
+    backend = open_backend(cfg.backend, desc, np.concatenate([q0[:7], frames.joints_of(q0)]), cfg.link)
+    m = backend.read()
+    q0[:3], q0[3:7] = m.base_pos, m.base_quat
+    q0[frames.iq] = m.q
+    return q0, backend, None
 
 
 def check(cfg: WalkConfig) -> TransitionMethod:

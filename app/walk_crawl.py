@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from app.loop.clocks import SimClock
+from app.link_guard import clock_and_controller, remote_report
 from app.loop.runner import ControlLoop, TickRecord
 from app.velocity_profile import ProfileSample, VelocityProfile
-from app.walk_config import MIN_STRIDE_S, WalkConfig, seeded_start
+from app.walk_config import MIN_STRIDE_S, WalkConfig, start
 from app.walk_recorder import SensorNoise, WalkRecorder
 from lta_control.estimation.state_estimator import EstimatorConfig, StateEstimator
 from lta_control.metrics.locomotion_metrics import LocomotionMetrics, LocomotionMetricsConfig
@@ -29,7 +29,7 @@ def run_crawl(cfg: WalkConfig, profile: VelocityProfile) -> dict:
     desc = registry.get(cfg.robot)
     rng = np.random.default_rng(cfg.seed)
     ctl = TeleopController(desc)
-    q0, sim, friction = seeded_start(desc, ctl.frames, rng)
+    q0, sim, friction = start(cfg, desc, ctl.frames, rng)
     ctl.reset(q0)
     dt = ctl.config.dt
     est = StateEstimator(desc, EstimatorConfig(dt=dt))
@@ -45,10 +45,16 @@ def run_crawl(cfg: WalkConfig, profile: VelocityProfile) -> dict:
     )
     rec = WalkRecorder(model, ctl.frames.iq, ctl.frames.iv, metrics, desc.home_base_height, dt)
     ctl_loop = _EstimatedCrawl(ctl, est, SensorNoise(rng, cfg))
-    clock = SimClock(dt, round(cfg.duration_s / dt))
-    ControlLoop(sim, ctl_loop, profile.at, clock, [_CrawlSink(ctl_loop, rec)]).run()
+    clock, controller, guard = clock_and_controller(
+        sim, ctl_loop, dt, round(cfg.duration_s / dt), cfg.link.stale_s
+    )
+    try:
+        ControlLoop(sim, controller, profile.at, clock, [_CrawlSink(ctl_loop, rec)]).run()
+        remote = None if guard is None else remote_report(cfg.backend, sim, guard, clock)  # type: ignore[arg-type]
+    finally:
+        sim.close()
     wall = clock.stop_timer()
-    return rec.report(
+    report = rec.report(
         {
             "robot": desc.name,
             "gait": "crawl",
@@ -63,6 +69,7 @@ def run_crawl(cfg: WalkConfig, profile: VelocityProfile) -> dict:
         ctl.qp_failures,
         wall,
     )
+    return report if remote is None else report | remote
 
 
 class _EstimatedCrawl:

@@ -157,6 +157,10 @@ class PacedClock:
             for f in self.on_window:
                 f()
 
+    def stop_timer(self) -> float:
+        """Wall seconds since :meth:`start` (as :meth:`SimClock.stop_timer`)."""
+        return time.perf_counter() - self._wall0
+
     def slack_s(self) -> float:
         """Seconds left before this tick's deadline (negative: late)."""
         return self._deadline - time.perf_counter()

@@ -202,3 +202,27 @@ def test_an_unreachable_robot_is_named_with_its_endpoint():
     opts = BackendOptions(connect=("tcp/127.0.0.1:9",), connect_timeout_s=0.5)
     with pytest.raises(RobotLinkError, match=r"no robot 'b1_z1'.*tcp/127.0.0.1:9"):
         ZenohBackend(DESC, home_configuration(DESC), opts).connect()
+
+
+def test_the_console_drives_a_remote_robot_and_shows_an_alarm_when_its_state_goes_stale():
+    from serve_helpers import Served
+
+    robot = RobotSim()
+    served = Served("--backend", "zenoh", "--connect", robot.endpoint, "--duration", "300")
+    try:
+        served.ticks_after(200, "the console's loop runs on the remote robot")
+        s = robot.state()
+        assert s["mode"] == "run" and s["holder"] is not None and s["commands"] > 0
+        assert abs(served.state()["base_pos"][2] - DESC.home_base_height) < 0.1  # the robot's pose
+        robot.proc.send_signal(signal.SIGSTOP)
+        st = wait_until(
+            lambda: "holding (TS0)" in ((st := served.state())["last_error"] or "") and st,
+            "the console's stale-state alarm",
+        )
+        assert st["strategy"] == "TS0"
+        robot.proc.send_signal(signal.SIGCONT)
+        wait_until(lambda: served.state()["last_error"] is None, "the alarm clears")
+        wait_until(lambda: robot.state()["mode"] == "run", "the robot runs again")
+    finally:
+        robot.proc.send_signal(signal.SIGCONT)
+        served.close()
