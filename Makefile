@@ -36,6 +36,7 @@ bench: install browser
 	$(PY) bench/serve_guard.py --json out/bench_serve_guard.json
 	$(PY) bench/gait_tick.py --json out/bench_gait_tick.json
 	$(PY) bench/gait_transitions.py --json out/bench_gait_transitions.json
+	$(PY) bench/zenoh_rtt.py --json out/bench_zenoh_rtt.json
 
 # The README's console screenshot, taken by the console test in headless Chromium.
 screenshot: install browser

@@ -88,7 +88,7 @@ class RobotLink:
         self._latest: tuple[wire.Header, JointCommand, float] | None = None
         self._estop = False
         self._reengage = False
-        self._holder_lost = False
+        self._released = False
         self.mode = wire.WireMode.HOLD
         self.watchdog_trips = 0  # run -> damping by the watchdog or a vanished holder
         self.estops = 0
@@ -176,7 +176,7 @@ class RobotLink:
                 if granted:
                     self.holder = holder = None
                     self._filter.follow(0)
-                    self._holder_lost = True  # a deliberate release: hold, do not damp
+                    self._released = True  # a deliberate release: hold, do not damp
         reply = wire.ClaimReply(granted, holder[0] if holder else 0, holder[1] if holder else "")
         query.reply(self.keys.claim, wire.encode_claim_reply(reply, self.session_id, time.monotonic()))
 
@@ -235,8 +235,8 @@ class RobotLink:
             if self._estop:
                 self._estop = False
                 self._trip(self._estop_reason, last_valid, now)
-            if self._holder_lost:
-                self._holder_lost = False
+            if self._released:
+                self._released = False
                 if self.mode is wire.WireMode.RUN:
                     self.mode = wire.WireMode.HOLD
                     hold_q[:] = io.read().q
@@ -324,7 +324,11 @@ class RobotLink:
             "overruns": self.overruns,
             "commands": self.commands,
             "robot_time_s": self.io.read().t,
-            "rates_hz": {"loop": self.ticks / wall if wall > 0 else 0.0, "target": self.cfg.rate_hz},
+            "rates_hz": {
+                "loop": self.ticks / wall if wall > 0 else 0.0,  # = the state messages' rate
+                "commands": self.commands / wall if wall > 0 else 0.0,
+                "target": self.cfg.rate_hz,
+            },
             "latency_ms": {
                 "cmd_arrival_to_use_median": float(np.median(ages)) if ages.size else None,
                 "cmd_arrival_to_use_p99": float(np.percentile(ages, 99)) if ages.size else None,

@@ -88,5 +88,5 @@ def test_offscreen_camera_renders_the_robot(sim):
 def test_backends_open_by_name_and_an_unknown_one_is_refused(desc, sim):
     q0 = np.concatenate([sim.read().base_pos, sim.read().base_quat, sim.read().q])
     assert isinstance(open_backend("mujoco", desc, q0), MujocoSim)
-    with pytest.raises(UnknownBackendError, match=r"choose one of \['mujoco'\]"):
+    with pytest.raises(UnknownBackendError, match=r"choose one of \['mujoco', 'zenoh'\]"):
         open_backend("zenohh", desc, q0)
