@@ -129,6 +129,8 @@ def replay_run(seconds: float) -> dict:
         "zenoh_ee_err_median_mm": z["ee_tracking_error_mm"]["median"],
         "zenoh_rtt_ms_median": z["link"]["rtt_ms"]["median"],
         "zenoh_rtt_ms_p99": z["link"]["rtt_ms"]["p99"],
+        "zenoh_stale_events": z["link"]["alarms"]["stale_events"],
+        "zenoh_reengages": z["link"]["alarms"]["reengages"],
         "inproc_deadline_misses": m["deadline_misses"],
         "inproc_ee_err_median_mm": m["ee_tracking_error_mm"]["median"],
         "ticks": round(seconds / 0.002),
