@@ -54,6 +54,13 @@ def _link_flags(p: argparse.ArgumentParser, backend_default: str | None = "mujoc
     p.add_argument("--zenoh-config", dest="zenoh_config", type=Path, help="Zenoh JSON5 configuration file")
     p.add_argument("--robot-id", dest="robot_id", help="key prefix lta/<robot_id>/ (default: --robot)")
     p.add_argument("--view-only", dest="view_only", action="store_true", help="watch, never claim control")
+    p.add_argument(
+        "--stale-ms",
+        dest="stale_ms",
+        type=float,
+        default=100.0,
+        help="robot state older than this: hold (TS0)",
+    )
 
 
 def _link_options(args: argparse.Namespace):
@@ -65,6 +72,7 @@ def _link_options(args: argparse.Namespace):
         zenoh_config=args.zenoh_config,
         view_only=args.view_only,
         robot_id=args.robot_id,
+        stale_s=args.stale_ms * 1e-3,
     )
 
 

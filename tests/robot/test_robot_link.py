@@ -51,9 +51,13 @@ def _backend(robot: RobotSim, **kw) -> ZenohBackend:
 
 
 def test_the_sample_clip_over_zenoh_visits_the_same_strategies_with_comparable_errors(tmp_path):
-    robot = RobotSim()
+    """Both watchdogs at 300 ms here: this test is about tracking over the link, and a
+    2-core host shared with other work stalls a process past 50 ms now and then (the
+    watchdogs themselves are tested below)."""
+    robot = RobotSim("--watchdog-ms", "300")
     zr, mr = tmp_path / "zenoh.json", tmp_path / "mujoco.json"
-    p = run_cli("replay", str(CLIP), "--backend", "zenoh", "--connect", robot.endpoint, "--report", str(zr))
+    p = run_cli("replay", str(CLIP), "--backend", "zenoh", "--connect", robot.endpoint, "--stale-ms", "300",
+                "--report", str(zr))  # fmt: skip
     assert p.returncode == 0, p.stderr
     robot_state = robot.state()
     p = run_cli("replay", str(CLIP), "--report", str(mr))
