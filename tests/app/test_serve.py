@@ -58,7 +58,7 @@ def test_replay_mode_drives_the_robot_through_the_clip():
 def test_unknown_backend_is_refused_naming_the_choices():
     p = run_cli("serve", "--no-realtime", "--backend", "nope", "--port", str(free_port()))
     assert p.returncode == 2, p.stdout + p.stderr
-    assert "--backend 'nope': choose one of ['mujoco']" in p.stderr and "Traceback" not in p.stderr
+    assert "--backend 'nope': choose one of ['mujoco', 'zenoh']" in p.stderr and "Traceback" not in p.stderr
 
 
 def test_broken_replay_file_is_refused_with_file_and_line(tmp_path):
