@@ -230,3 +230,25 @@ def test_the_console_drives_a_remote_robot_and_shows_an_alarm_when_its_state_goe
     finally:
         robot.proc.send_signal(signal.SIGCONT)
         served.close()
+
+
+def test_a_zenoh_config_file_gives_the_endpoints_and_a_bad_one_is_named(tmp_path):
+    from app.backends.zenoh_session import LinkConfigError, zenoh_config
+
+    assert zenoh_config(BackendOptions(zenoh_config=REPO / "docs" / "zenoh_example.json5")) is not None
+    robot = RobotSim()
+    cfg = tmp_path / "console.json5"
+    cfg.write_text(
+        f'{{ mode: "peer", connect: {{ endpoints: ["{robot.endpoint}"] }},'
+        " scouting: { multicast: { enabled: false }, gossip: { enabled: false } } }"
+    )
+    b = ZenohBackend(DESC, home_configuration(DESC), BackendOptions(zenoh_config=cfg, view_only=True))
+    b.connect()
+    try:
+        assert b.info is not None and b.info.joint_names == tuple(j.name for j in DESC.joints)
+    finally:
+        b.close()
+    bad = tmp_path / "bad.json5"
+    bad.write_text("{ mode: ")
+    with pytest.raises(LinkConfigError, match=r"bad\.json5"):
+        zenoh_config(BackendOptions(zenoh_config=bad))
