@@ -191,8 +191,10 @@ def test_one_controller_at_a_time_while_view_only_consoles_watch():
         wait_until(lambda: viewer.states > n0 + 50, "the viewer sees the robot's state")
         assert not viewer.holds_control and a.holds_control
         viewer.send(_Stand().cmd)  # a view-only console publishes nothing
-        s = robot.state()
-        assert s["holder"]["name"] == "console-A" and s["not_holder"] == 0 and len(s["consoles"]) == 2
+        s = wait_until(
+            lambda: len((s := robot.state())["consoles"]) == 2 and s, "B's token gone, A's and the viewer's"
+        )
+        assert s["holder"]["name"] == "console-A" and s["not_holder"] == 0
         viewer.close()
     finally:
         a.close()
