@@ -96,6 +96,7 @@ class RobotLink:
         self.reason = wire.TripReason.NONE
         self._estop_reason = wire.TripReason.ESTOP
         self.ticks = self.overruns = self.commands = 0
+        self.robot_t = 0.0
         self.consoles: set[str] = set()
         self._stop = threading.Event()
         self._state_enc = wire.StateEncoder(n, self.session_id)
@@ -280,8 +281,10 @@ class RobotLink:
             io.step()
             with self._lock:
                 holder = self.holder[0] if self.holder else 0
+            m_state = io.read()
+            self.robot_t = m_state.t
             msg = self._state_enc.encode(
-                io.read(), self.mode, holder, echo_seq, echo_stamp, time.monotonic(), self.reason
+                m_state, self.mode, holder, echo_seq, echo_stamp, time.monotonic(), self.reason
             )
             self._pub_state.put(msg)
             self.ticks += 1
@@ -323,7 +326,7 @@ class RobotLink:
             "ticks": self.ticks,
             "overruns": self.overruns,
             "commands": self.commands,
-            "robot_time_s": self.io.read().t,
+            "robot_time_s": self.robot_t,  # (the loop's; the IO is the loop thread's alone)
             "rates_hz": {
                 "loop": self.ticks / wall if wall > 0 else 0.0,  # = the state messages' rate
                 "commands": self.commands / wall if wall > 0 else 0.0,
