@@ -135,14 +135,18 @@ def test_mismatched_joint_names_refuse_to_start_with_a_clear_message():
 
 def test_corrupted_duplicated_and_replayed_messages_are_dropped_and_counted_on_both_sides():
     robot = RobotSim()
-    console_ep = f"tcp/127.0.0.1:{free_port()}"  # peers do not route: the forger reaches both
+    console_ep = f"tcp/127.0.0.1:{free_port()}"
     backend = _backend(robot, listen=(console_ep,))
-    raw = open_session(BackendOptions(connect=(robot.endpoint, console_ep)))
+    # one forger per end, each with a single path to it (so every count is exact)
+    raw = open_session(BackendOptions(connect=(robot.endpoint,)))
+    raw_console = open_session(BackendOptions(connect=(console_ep,)))
     try:
         n = backend.n
         enc = wire.CommandEncoder(n, backend.session_id)  # as if the holder sent them
         cmd = _Stand().cmd
         pub = raw.declare_publisher(backend.keys.cmd)
+        # a put before this session knows of the subscriber goes nowhere
+        wait_until(lambda: pub.matching_status, "the forger sees the robot's command subscriber")
         enc.seq = 99
         good = enc.encode(cmd, 0.0)  # seq 100
         enc.seq = 89
@@ -161,22 +165,26 @@ def test_corrupted_duplicated_and_replayed_messages_are_dropped_and_counted_on_b
         assert r["rejected"] == {"stale": 1, "duplicate": 1, "out_of_order": 1, "malformed": 2}
         assert r["commands"] == 1  # only seq 100 was applied
         # the console's side: a forged state stream under the robot's session
-        spub = raw.declare_publisher(backend.keys.state)
+        spub = raw_console.declare_publisher(backend.keys.state)
+        wait_until(lambda: spub.matching_status, "the forger sees the console's state subscriber")
+        wait_until(lambda: backend.states > 200, "the robot's own sequence is past 200")
         sm = backend.read()
         senc = wire.StateEncoder(n, backend.robot_session)
-        senc.seq = 1  # far behind the robot's own sequence
-        forged = senc.encode(sm, wire.WireMode.RUN, 0, 0, 0.0, 0.0)
-        bad_state = bytearray(forged)
+        senc.seq = 1
+        replayed = senc.encode(sm, wire.WireMode.RUN, 0, 0, 0.0, 0.0)  # seq 2: long gone
+        earlier_run = wire.StateEncoder(n, backend.robot_session ^ 1).encode(
+            sm, wire.WireMode.RUN, 0, 0, 0.0, 0.0
+        )
+        bad_state = bytearray(replayed)
         bad_state[-1] ^= 0xFF
-        for msg in (forged, bytes(bad_state), b""):
+        for msg in (replayed, earlier_run, bytes(bad_state), b""):
             spub.put(msg)
         rej = backend.rejected
-        wait_until(
-            lambda: rej.malformed >= 2 and rej.stale >= 1, f"the console counts what it dropped: {rej}"
-        )
-        assert rej.malformed == 2 and rej.stale == 1
+        wait_until(lambda: rej.malformed >= 2 and rej.stale >= 2, "the console counts what it dropped")
+        assert rej.malformed == 2 and rej.stale == 2  # (out_of_order: the link's own, if any)
     finally:
         raw.close()
+        raw_console.close()
         backend.close()
 
 
