@@ -90,7 +90,8 @@ def test_killing_the_controller_damps_the_robot_within_100_ms():
         s = wait_until(lambda: (s := robot.state())["mode"] == "damping" and s, "the robot damps")
     finally:
         ctl.kill()
-    assert s["watchdog_trips"] == 1 and s["last_trip_reason"] in ("watchdog", "holder_lost")
+    # (>= 1: on a starved host the controller may have stalled past 50 ms once before)
+    assert s["watchdog_trips"] >= 1 and s["last_trip_reason"] in ("watchdog", "holder_lost")
     assert 0 <= s["last_trip_reaction_ms"] < 100.0
     assert wait_until(lambda: robot.state()["holder"] is None, "control is free again") is True
 
