@@ -84,14 +84,18 @@ def test_killing_the_controller_damps_the_robot_within_100_ms():
         cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
     try:
-        wait_until(lambda: (s := robot.state())["mode"] == "run" and s["commands"] > 200, "the robot runs")
+        s0 = wait_until(lambda: (s := robot.state())["mode"] == "run" and s["commands"] > 200 and s, "runs")
         ctl.send_signal(signal.SIGKILL)
         ctl.wait(30)
-        s = wait_until(lambda: (s := robot.state())["mode"] == "damping" and s, "the robot damps")
+        s = wait_until(
+            lambda: (
+                (s := robot.state())["mode"] == "damping" and s["watchdog_trips"] > s0["watchdog_trips"] and s
+            ),
+            "the robot damps",
+        )
     finally:
         ctl.kill()
-    # (>= 1: on a starved host the controller may have stalled past 50 ms once before)
-    assert s["watchdog_trips"] >= 1 and s["last_trip_reason"] in ("watchdog", "holder_lost")
+    assert s["last_trip_reason"] in ("watchdog", "holder_lost")  # the trip after the kill
     assert 0 <= s["last_trip_reaction_ms"] < 100.0
     assert wait_until(lambda: robot.state()["holder"] is None, "control is free again") is True
 
