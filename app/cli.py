@@ -9,6 +9,7 @@ Subcommands:
     serve             start the operator console: MuJoCo in real time, browser UI, prints the URL
     calibrate         record an operator's open hands and fists, write a calibration TOML
     mocap-serve       stream a BVH file like the Axis software (TCP server / UDP sender)
+    robot-sim         the MuJoCo robot as its own process behind Zenoh (what --backend zenoh drives)
 """
 
 from __future__ import annotations
@@ -72,6 +73,71 @@ def _replay_parser(sub: argparse._SubParsersAction) -> None:
         help="wbc: thesis IK-WBC; direct: EE-only IK baseline (thesis Fig. 3.5)",
     )
     _add_rerun(p)
+    _link_flags(p)
+
+
+def _link_flags(p: argparse.ArgumentParser, backend_default: str | None = "mujoco") -> None:
+    """--backend, --connect / --listen, --zenoh-config, --robot-id, --view-only (issue 13)."""
+    p.add_argument(
+        "--backend", default=backend_default, help="mujoco (in-process simulation) | zenoh (robot over Zenoh)"
+    )
+    p.add_argument("--connect", action="append", default=[], help="Zenoh endpoint, e.g. tcp/127.0.0.1:7447")
+    p.add_argument("--listen", action="append", default=[], help="Zenoh endpoint to listen on")
+    p.add_argument("--zenoh-config", dest="zenoh_config", type=Path, help="Zenoh JSON5 configuration file")
+    p.add_argument("--robot-id", dest="robot_id", help="key prefix lta/<robot_id>/ (default: --robot)")
+    p.add_argument("--view-only", dest="view_only", action="store_true", help="watch, never claim control")
+    p.add_argument(
+        "--stale-ms",
+        dest="stale_ms",
+        type=float,
+        default=100.0,
+        help="robot state older than this: hold (TS0)",
+    )
+
+
+def _link_options(args: argparse.Namespace):
+    from app.backends.options import BackendOptions
+
+    return BackendOptions(
+        connect=tuple(args.connect),
+        listen=tuple(args.listen),
+        zenoh_config=args.zenoh_config,
+        view_only=args.view_only,
+        robot_id=args.robot_id,
+        stale_s=args.stale_ms * 1e-3,
+    )
+
+
+def _robot_sim_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("robot-sim", help="the MuJoCo robot in real time behind Zenoh (the robot side)")
+    p.add_argument("--robot", default=registry.DEFAULT, help=f"one of {registry.names()}")
+    p.add_argument("--robot-id", dest="robot_id", help="key prefix lta/<robot_id>/ (default: --robot)")
+    p.add_argument("--listen", action="append", default=[], help="Zenoh endpoint (tcp/127.0.0.1:7447)")
+    p.add_argument("--zenoh-config", dest="zenoh_config", help="Zenoh JSON5 configuration file")
+    p.add_argument("--status-port", dest="status_port", type=int, help="serve GET /state on 127.0.0.1:P")
+    p.add_argument("--watchdog-ms", dest="watchdog_ms", type=float, default=50.0, help="run -> damping after")
+    p.add_argument("--rate", type=float, default=1000.0, help="PD loop and state rate, Hz")
+
+
+def cmd_robot_sim(args: argparse.Namespace) -> int:
+    from app.backends.zenoh_session import LinkConfigError
+    from app.robot.robot_sim import RobotSimConfig, run_robot_sim
+
+    try:
+        return run_robot_sim(
+            RobotSimConfig(
+                robot=args.robot,
+                robot_id=args.robot_id,
+                listen=tuple(args.listen) or ("tcp/127.0.0.1:7447",),
+                zenoh_config=args.zenoh_config,
+                status_port=args.status_port,
+                watchdog_ms=args.watchdog_ms,
+                rate_hz=args.rate,
+            )
+        )
+    except (LinkConfigError, KeyError, ValueError) as exc:
+        print(f"lta-console robot-sim: {exc}", file=sys.stderr)
+        return 2
 
 
 def _print_summary(report: dict) -> None:
@@ -90,6 +156,9 @@ def _print_summary(report: dict) -> None:
         "deadline_misses",
         "realtime_factor",
         "mocap",
+        "backend",
+        "link",
+        "paced",
     )
     brief = {k: report[k] for k in keys if k in report}
     brief["strategies"] = " -> ".join(s["name"] for s in report["strategies"])
@@ -102,7 +171,9 @@ def _write_report(path: Path, report: dict) -> None:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
+    from app.backends.registry import UnknownBackendError
     from app.replay import ReplayConfig, ReplayError, run_replay
+    from lta_control.errors import LtaError
     from mocap_adapters.bvh import BvhError
 
     if not args.clip.is_file():
@@ -121,9 +192,11 @@ def cmd_replay(args: argparse.Namespace) -> int:
                 duration_s=args.duration,
                 rerun=rerun,
                 calibration=args.calibration,
+                backend=args.backend,
+                link=_link_options(args),
             )
         )
-    except (ReplayError, BvhError, KeyError) as exc:
+    except (ReplayError, BvhError, KeyError, UnknownBackendError, LtaError) as exc:
         print(f"lta-console replay: {exc}", file=sys.stderr)
         return 2
     if args.report:
@@ -157,11 +230,13 @@ def _walk_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--report", type=Path, help="write the report JSON here")
     _add_rerun(p)
+    _link_flags(p)
 
 
 def cmd_walk(args: argparse.Namespace) -> int:
     from app.velocity_profile import ProfileError, parse
     from app.walk import WalkConfig, WalkError, check, run_walk
+    from lta_control.errors import LtaError
 
     if args.duration <= 0:
         print(f"lta-console walk: --duration must be > 0, got {args.duration}", file=sys.stderr)
@@ -174,11 +249,13 @@ def cmd_walk(args: argparse.Namespace) -> int:
         method=args.method,
         state_source=args.state_source,
         rerun=_rerun_targets(args, "walk"),
+        backend=args.backend,
+        link=_link_options(args),
     )
     try:
         check(cfg)
         report = run_walk(cfg, parse(args.profile, args.duration))
-    except (ProfileError, WalkError, KeyError) as exc:
+    except (ProfileError, WalkError, KeyError, LtaError) as exc:
         print(f"lta-console walk: {exc}", file=sys.stderr)
         return 2
     if args.report:
@@ -221,7 +298,7 @@ def _load_serve_config(args: argparse.Namespace):
                 if k not in fknown:
                     raise ValueError(f"{args.config}: unknown key mocap.{k!r}; known: {sorted(fknown)}")
             data["mocap_filter"] = MocapFilterConfig(**mocap)
-        known = {f.name for f in dataclasses.fields(ServeConfig)} - {"teleop"}
+        known = {f.name for f in dataclasses.fields(ServeConfig)} - {"teleop", "link"}
         tknown = {f.name for f in dataclasses.fields(TeleopConfig)}
         for k in data:
             if k not in known:
@@ -239,6 +316,7 @@ def _load_serve_config(args: argparse.Namespace):
             setattr(cfg, name, v)
     if args.no_realtime:
         cfg.realtime = False
+    cfg.link = _link_options(args)
     return cfg
 
 
@@ -367,10 +445,11 @@ def main(argv: list[str] | None = None) -> int:
     _walk_parser(sub)
     _calibrate_parser(sub)
     _mocap_serve_parser(sub)
+    _robot_sim_parser(sub)
     sub.add_parser("robots", help="list the robots in the registry")
     s = sub.add_parser("serve", help="start the operator console (MuJoCo in real time + browser UI)")
     s.add_argument("--robot", default=None, help=f"one of {registry.names()} (default {registry.DEFAULT})")
-    s.add_argument("--backend", default=None, help="robot backend: mujoco (default; in-process simulation)")
+    _link_flags(s, backend_default=None)
     s.add_argument(
         "--mocap",
         default=None,
@@ -415,6 +494,7 @@ def main(argv: list[str] | None = None) -> int:
         "walk": cmd_walk,
         "calibrate": cmd_calibrate,
         "mocap-serve": cmd_mocap_serve,
+        "robot-sim": cmd_robot_sim,
     }[args.command]
     return handler(args)
 

@@ -4,6 +4,12 @@ Fixed-rate loop in simulated time: every controller period (2 ms) the mocap
 source is sampled at ``t · speed``, the controller computes a command, and the
 simulation runs its 1 kHz PD for one period. Not paced to the wall clock (the
 report gives the real-time factor); the operator console paces the same loop.
+
+On a remote robot (``--backend zenoh``) the robot runs in real time by itself, so the
+loop is paced to the wall clock (``PacedClock``, sleeping through the slack) and its
+controller is wrapped in the console-side link watchdog (``app.link_guard``); the report
+then also has ``backend``, ``link`` (round trips, rejected messages, alarms) and
+``paced`` (deadline misses of the wall-clock loop).
 """
 
 from __future__ import annotations
@@ -14,9 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-from app.backends.mujoco_sim import MujocoSim
+from app.backends.base import Backend
+from app.backends.options import BackendOptions
+from app.backends.registry import open_backend
 from app.calibration import CalibrationError, apply_thresholds, check_skeleton, load_calibration
-from app.loop.clocks import SimClock
+from app.link_guard import clock_and_controller, remote_report
+from app.loop.clocks import PacedClock
 from app.loop.runner import ControlLoop, TickRecord
 from app.metrics import TickInfo
 from app.metrics_worker import InlineMetrics, MetricsProcess, MetricsSetup
@@ -68,6 +77,8 @@ class ReplayConfig:
     #: Rerun telemetry destinations (``--rerun``; app.sinks.rerun_target), none: off.
     rerun: tuple[RerunTarget, ...] = ()
     calibration: Path | None = None
+    backend: str = "mujoco"  # app.backends.registry.BACKENDS
+    link: BackendOptions = field(default_factory=BackendOptions)
 
 
 def _strategies(transitions: list[tuple[str, float]], t_end: float) -> list[dict]:
@@ -126,7 +137,7 @@ class _MetricsSink:
 
 
 class _ObserverSink:
-    def __init__(self, observer: Callable, ctl: TeleopController, sim: MujocoSim, dt: float) -> None:
+    def __init__(self, observer: Callable, ctl: TeleopController, sim: Backend, dt: float) -> None:
         self.observer, self.ctl, self.sim, self.dt = observer, ctl, sim, dt
 
     def on_tick(self, rec: TickRecord) -> bool:
@@ -135,7 +146,7 @@ class _ObserverSink:
 
 
 def run_replay(
-    cfg: ReplayConfig, observer: Callable[[float, TeleopController, MujocoSim], None] | None = None
+    cfg: ReplayConfig, observer: Callable[[float, TeleopController, Backend], None] | None = None
 ) -> dict:
     """Run the replay; returns the report dict. Raises ReplayError for undrivable clips.
 
@@ -162,7 +173,6 @@ def run_replay(
     if cal is not None:
         apply_thresholds(cal, ctl.selector.left, ctl.selector.right, cfg.mirror)
     q0 = ctl.frames.home_q()
-    sim = MujocoSim(desc, np.concatenate([q0[:7], ctl.frames.joints_of(q0)]))
     dt = cfg.teleop.dt
     clip_s = clip_source.duration / cfg.speed
     total = cfg.duration_s if cfg.duration_s is not None else clip_s + cfg.tail_s
@@ -173,6 +183,12 @@ def run_replay(
         metrics = MetricsProcess(setup, nq=7 + len(desc.joints), nj=len(desc.joints))
     else:
         metrics = InlineMetrics(setup)
+    try:
+        sim = open_backend(cfg.backend, desc, np.concatenate([q0[:7], ctl.frames.joints_of(q0)]), cfg.link)
+    except BaseException:
+        if isinstance(metrics, MetricsProcess):
+            metrics.close()
+        raise
     source = _BlockSource(clip_source, dt, cfg.speed, n_ticks)
     sinks: list = [_MetricsSink(metrics, ctl, dt)]
     if observer is not None:
@@ -185,9 +201,14 @@ def run_replay(
         for line in telemetry.lines:
             print(line, flush=True)
         sinks.append(telemetry)
-    clock = SimClock(dt, n_ticks)
+    clock, controller, guard = clock_and_controller(sim, ctl, dt, n_ticks, cfg.link.stale_s)
+    remote = None
     try:
-        ControlLoop(sim, ctl, source, clock, sinks).run()
+        ControlLoop(sim, controller, source, clock, sinks).run()
+        if guard is not None:
+            assert isinstance(clock, PacedClock)
+            remote = remote_report(cfg.backend, sim, guard, clock)
+            sim.close()  # release control at once: the robot holds instead of tripping
         summary = metrics.finish()  # waits for the worker's last batch: inside the timed span
         wall = clock.stop_timer()
     except BaseException:
@@ -197,6 +218,7 @@ def run_replay(
     finally:
         if telemetry is not None:
             telemetry.close()
+        sim.close()
     valid = source.valid
     report = {
         "robot": desc.name,
@@ -219,4 +241,6 @@ def run_replay(
     }
     if cal is not None:
         report["calibration"] = str(cfg.calibration)
+    if remote is not None:
+        report.update(remote)
     return report
