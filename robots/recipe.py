@@ -203,6 +203,8 @@ def dataset_cameras(recipe: RobotRecipe) -> tuple[MjcfCamera, ...]:
         ),
         MjcfCamera("wrist", recipe.ee.name, (-0.2, 0.0, 0.1), (0.0, -1.0, 0.0), (sw, 0.0, cw), fovy_deg=75.0),
     )
+
+
 #: Gripper set-points must lie this far (rad or m) inside the joint's range: a set-point on a
 #: hard limit has the PD (and the simulator) sit on it and a hair past it.
 GRIPPER_LIMIT_MARGIN = 1e-3

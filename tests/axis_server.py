@@ -22,9 +22,11 @@ def string_record(values: np.ndarray, name: str = "Avatar00") -> bytes:
 class AxisServer:
     """A stand-in for Axis Neuron's TCP BVH broadcast: replays clip rows at the clip's rate."""
 
-    def __init__(self, clip_path: Path, frames: int, garbage_every: int = 0) -> None:
+    def __init__(self, clip_path: Path, frames: int, garbage_every: int = 0, gated: bool = False) -> None:
         """Serve one client: ``frames`` rows at the clip's rate (a malformed record every
-        ``garbage_every``), then keep the connection open, silent, until :attr:`release`."""
+        ``garbage_every``), then keep the connection open, silent, until :attr:`release`.
+        ``gated``: accept the client but send nothing until :attr:`start` is set (so a test
+        can let the stream begin once the receiving service is ticking)."""
         self.clip = load_bvh(clip_path)
         self.frames, self.garbage_every = frames, garbage_every
         self.sock = socket.create_server(("127.0.0.1", 0))
@@ -32,11 +34,15 @@ class AxisServer:
         self.sent = 0
         self.done = threading.Event()
         self.release = threading.Event()  # hold the connection open until told to drop it
+        self.start = threading.Event()
+        if not gated:
+            self.start.set()
         threading.Thread(target=self._serve, daemon=True).start()
 
     def _serve(self) -> None:
         conn, _ = self.sock.accept()
         with conn:
+            self.start.wait(120)
             t0 = time.monotonic()
             for k in range(self.frames):
                 if self.garbage_every and k % self.garbage_every == self.garbage_every - 1:

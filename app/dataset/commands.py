@@ -1,4 +1,4 @@
-"""The CLI's ``record`` and ``dataset check|replay`` subcommands (``app.cli`` adds them)."""
+"""The CLI's ``record`` and ``dataset check|replay`` subcommands (listed in ``app.cli``)."""
 
 from __future__ import annotations
 
@@ -7,10 +7,13 @@ import json
 import sys
 from pathlib import Path
 
+from app.commands.common import add_rerun, rerun_targets
 from robots import registry
 
+NAMES = ("record", "dataset")
 
-def add_parsers(sub: argparse._SubParsersAction, add_rerun) -> None:
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
     r = sub.add_parser("record", help="record teleoperated episodes into a LeRobot v3.0 dataset, headless")
     r.add_argument("--mocap", required=True, help="replay:FILE.bvh | virtual")
     r.add_argument("--task", required=True, help="the task, in words (LeRobot's task text)")
@@ -20,6 +23,7 @@ def add_parsers(sub: argparse._SubParsersAction, add_rerun) -> None:
     r.add_argument("--robot", default=registry.DEFAULT, help=f"one of {registry.names()}")
     r.add_argument("--fps", type=int, default=30, help="recording rate, frames per second (integer)")
     r.add_argument("--resume", action="store_true", help="add episodes to the dataset at --root")
+    r.add_argument("--calibration", type=Path, help="operator calibration TOML (lta-console calibrate)")
     add_rerun(r)
     d = sub.add_parser("dataset", help="check or replay a recorded dataset")
     dsub = d.add_subparsers(dest="dataset_command", required=True)
@@ -35,6 +39,12 @@ def add_parsers(sub: argparse._SubParsersAction, add_rerun) -> None:
     p.add_argument("--report", type=Path, help="write the report JSON here")
 
 
+def run(args: argparse.Namespace) -> int:
+    if args.command == "record":
+        return cmd_record(args, rerun_targets(args, "record"))
+    return cmd_dataset(args)
+
+
 def cmd_record(args: argparse.Namespace, rerun: tuple) -> int:
     from app.dataset.record import RecordConfig, main_record
 
@@ -48,6 +58,7 @@ def cmd_record(args: argparse.Namespace, rerun: tuple) -> int:
         fps=args.fps,
         resume=args.resume,
         rerun=rerun,
+        calibration=args.calibration,
     )
     return main_record(cfg)
 

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from app.backends.mujoco_sim import MujocoSim
+from app.calibration import apply_thresholds
 from app.dataset.frame_sink import DatasetSink
 from app.dataset.layout import DatasetError
 from app.dataset.mocap_segment import BvhText
@@ -36,7 +37,8 @@ CAMERAS = ("front", "wrist")
 class RecordConfig:
     """``lta-console record`` options. mocap: ``replay:FILE.bvh`` or ``virtual``.
     episode_time_s: simulated seconds per episode. fps: recording rate (integer).
-    width, height: camera images, px (even: H.264 in yuv420p). rerun: telemetry targets."""
+    width, height: camera images, px (even: H.264 in yuv420p). rerun: telemetry targets.
+    calibration: the operator's digit references and hysteresis (None: the defaults)."""
 
     mocap: str
     task: str
@@ -50,6 +52,7 @@ class RecordConfig:
     width: int = 256
     height: int = 192
     rerun: tuple = ()
+    calibration: Path | None = None  # an operator calibration TOML (lta-console calibrate)
 
 
 def check(cfg: RecordConfig) -> None:
@@ -70,7 +73,7 @@ def run_record(cfg: RecordConfig, say: Callable[[str], None] = print) -> dict:
     check(cfg)
     desc = registry.get(cfg.robot)
     try:
-        inp = ServeInput.open(cfg.mocap)
+        inp = ServeInput.open(cfg.mocap, calibration=cfg.calibration)
     except InputError as exc:
         raise DatasetError(str(exc)) from exc
     if inp.live is not None:
@@ -110,6 +113,8 @@ def _episode(
     tcfg = TeleopConfig()
     dt = tcfg.dt
     ctl = TeleopController(desc, tcfg)
+    if inp.calibration is not None:
+        apply_thresholds(inp.calibration, ctl.selector.left, ctl.selector.right, inp.mirror)
     q0 = ctl.frames.home_q()
     sim = MujocoSim(desc, np.concatenate([q0[:7], ctl.frames.joints_of(q0)]))
     frames = max(1, round(cfg.episode_time_s * cfg.fps))

@@ -152,9 +152,13 @@ def test_live_suit_stream_drives_the_robot_and_a_stalled_or_dropped_stream_holds
     dropped connection is shown and retried."""
     from axis_server import AxisServer
 
-    server = AxisServer(CLIP, frames=350)  # 7 s at 50 Hz
+    server = AxisServer(CLIP, frames=350, gated=True)  # 7 s at 50 Hz
     s = Served("--mocap", f"axis:127.0.0.1:{server.port}")
     try:
+        # The stream starts once the loop ticks and the client is connected: on a loaded
+        # host the service's start-up could otherwise eat the clip's TS1a.
+        wait_until(lambda: (x := s.state())["ticks"] > 0 and x["live"]["state"] == "connected", "connected")
+        server.start.set()
         st = wait_until(lambda: (x := s.state())["strategy"] == "TS1a" and x, "the streamed TS1a")
         assert st["mocap_source"] == "live" and st["live"]["state"] == "connected"
         assert st["live"]["frames"] > 100 and st["live"]["invalid_frames"] == 0

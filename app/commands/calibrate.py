@@ -1,0 +1,36 @@
+"""``lta-console calibrate``: record an operator's open hands and fists; a calibration TOML."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+NAME = "calibrate"
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("calibrate", help="record open hands and fists, write an operator calibration TOML")
+    p.add_argument(
+        "--mocap", required=True, help="replay:FILE.bvh | axis:HOST:PORT (timed prompts, 3 s each)"
+    )
+    p.add_argument("--open", dest="open_w", help="A:B seconds of the clip where both hands are open")
+    p.add_argument("--fist", dest="fist_w", help="C:D seconds of the clip where both hands are fists")
+    p.add_argument("--out", type=Path, required=True, help="calibration TOML to write")
+    p.add_argument(
+        "--mocap-template", dest="mocap_template", type=Path, help="live: the avatar's BVH hierarchy"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from app.calibrate import run, summary
+    from app.calibration import CalibrationError
+
+    try:
+        cal = run(args.mocap, args.open_w, args.fist_w, args.out, args.mocap_template)
+    except CalibrationError as exc:
+        print(f"lta-console calibrate: {exc}", file=sys.stderr)
+        return 2
+    print(summary(cal))
+    print(f"wrote {args.out}")
+    return 0

@@ -1,0 +1,43 @@
+"""``lta-console robot-sim``: the MuJoCo robot in real time as its own process behind Zenoh
+(what ``--backend zenoh`` drives; the template of a real robot's bridge)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from robots import registry
+
+NAME = "robot-sim"
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("robot-sim", help="the MuJoCo robot in real time behind Zenoh (the robot side)")
+    p.add_argument("--robot", default=registry.DEFAULT, help=f"one of {registry.names()}")
+    p.add_argument("--robot-id", dest="robot_id", help="key prefix lta/<robot_id>/ (default: --robot)")
+    p.add_argument("--listen", action="append", default=[], help="Zenoh endpoint (tcp/127.0.0.1:7447)")
+    p.add_argument("--zenoh-config", dest="zenoh_config", help="Zenoh JSON5 configuration file")
+    p.add_argument("--status-port", dest="status_port", type=int, help="serve GET /state on 127.0.0.1:P")
+    p.add_argument("--watchdog-ms", dest="watchdog_ms", type=float, default=50.0, help="run -> damping after")
+    p.add_argument("--rate", type=float, default=1000.0, help="PD loop and state rate, Hz")
+
+
+def run(args: argparse.Namespace) -> int:
+    from app.backends.zenoh_session import LinkConfigError
+    from app.robot.robot_sim import RobotSimConfig, run_robot_sim
+
+    try:
+        return run_robot_sim(
+            RobotSimConfig(
+                robot=args.robot,
+                robot_id=args.robot_id,
+                listen=tuple(args.listen) or ("tcp/127.0.0.1:7447",),
+                zenoh_config=args.zenoh_config,
+                status_port=args.status_port,
+                watchdog_ms=args.watchdog_ms,
+                rate_hz=args.rate,
+            )
+        )
+    except (LinkConfigError, KeyError, ValueError) as exc:
+        print(f"lta-console robot-sim: {exc}", file=sys.stderr)
+        return 2
