@@ -18,8 +18,6 @@ import argparse
 import sys
 
 from app.commands import calibrate, mocap_serve, replay, robot_sim, robots, serve, walk
-from app.commands.common import RECORDINGS, SAMPLE_CLIP  # noqa: F401  (re-exported)
-from app.commands.serve import load_serve_config as _load_serve_config  # noqa: F401  (tests)
 from app.dataset import commands as dataset_commands
 
 #: Subcommand modules (``NAME`` or ``NAMES``, ``add_parser(sub)``, ``run(args)``), in ``--help`` order.

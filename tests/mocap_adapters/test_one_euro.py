@@ -76,12 +76,14 @@ def test_gaps_restart_the_filter_and_invalid_frames_pass() -> None:
 
 
 def test_the_serve_toml_mocap_table_selects_the_filter(tmp_path: Path) -> None:
-    from app.cli import _load_serve_config
+    from app.commands import serve
 
     toml = tmp_path / "serve.toml"
     toml.write_text('[mocap]\nsource = "virtual"\nfilter = "one_euro"\nmin_cutoff_hz = 2.0\nbeta = 0.1\n')
-    flags = ("robot", "backend", "mocap", "mocap_template", "calibration", "host", "port", "status_port")
-    ns = argparse.Namespace(config=toml, no_realtime=False, **dict.fromkeys((*flags, "duration_s")))
+    parser = argparse.ArgumentParser()
+    serve.add_parser(parser.add_subparsers(dest="command"))
+    ns = parser.parse_args(["serve", "--config", str(toml)])  # the real flags, none given
+    _load_serve_config = serve.load_serve_config
     cfg = _load_serve_config(ns)
     assert cfg.mocap == "virtual" and cfg.mocap_filter.filter == "one_euro"
     f = cfg.mocap_filter.make()
