@@ -267,6 +267,9 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     _replay_parser(sub)
     _walk_parser(sub)
+    from app.lta_m_train import add_parser as _train_parser
+
+    _train_parser(sub)
     sub.add_parser("robots", help="list the robots in the registry")
     s = sub.add_parser("serve", help="start the operator console (MuJoCo in real time + browser UI)")
     s.add_argument("--robot", default=None, help=f"one of {registry.names()} (default {registry.DEFAULT})")
@@ -298,6 +301,8 @@ def main(argv: list[str] | None = None) -> int:
         "--token", default=None, help="browsers must enter it to command (generated for remote hosts)"
     )
     args = parser.parse_args(argv)
+    if hasattr(args, "func"):  # subcommands that live in their own module (train, evaluate)
+        return args.func(args)
     handler = {"replay": cmd_replay, "robots": cmd_robots, "serve": cmd_serve, "walk": cmd_walk}[args.command]
     return handler(args)
 

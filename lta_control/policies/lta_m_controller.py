@@ -152,6 +152,7 @@ class LtaMController:
         self.last_action = np.zeros(self.actions.dim)
         self.last_action[self.actions.q_ref] = self.q[self.frames.iq[self.leg_joints]]
         self.p_ref_world = np.zeros(3)
+        self.p_cmd_world = np.zeros(3)
         self.R_cmd_world = np.eye(3)
         self.wbc.failures = 0
 
@@ -217,6 +218,7 @@ class LtaMController:
         p_w, _ = ee_target_world(p_filt, est.position, yaw)
         _, R_cmd = ee_target_world(self.p_cmd, est.position, yaw, origin=self.config.pointing_origin)
         self.p_ref_world, self.R_cmd_world = p_w, R_cmd
+        self.p_cmd_world, _ = ee_target_world(self.p_cmd, est.position, yaw)
         q = self.q
         q[:3], q[3:7] = est.position, est.quat_xyzw
         dq = self.wbc.solve(q, action[a.q_ref], sensors.dq[self.leg_joints], p_w, R_cmd)

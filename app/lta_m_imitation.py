@@ -1,0 +1,94 @@
+"""Imitation data for π_LM: the kinematic walker as expert, run through the LTA-M stack.
+
+``python -m app.lta_m_imitation --episodes N --seed S --out out/bc/data.npz [--policy P --beta B]``
+
+Each episode samples a command schedule (Table 5.3 style, within what the expert was
+validated on): segments of 1.5-3 s with v_x ~ U(0, 1.0) m/s, ω_z ~ U(-0.5, 0.5) rad/s,
+a gait from the Ch. 6 pool and a ramp time t_acc ~ U(0, 0.5) s; p_cmd a sinusoid about
+the nominal EE (amplitudes U(0, 0.15) m, 0.1-0.4 Hz). The executed leg targets carry
+N(0, 0.02 rad) noise (DART: the expert's labels then cover the states its own errors
+lead to); with ``--policy`` and ``--beta`` < 1 the student acts (DAgger).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from app.lta_m_rollout import CommandFn, RolloutConfig, run_episode
+from lta_control.gait.gait_table import Gait
+from lta_control.gait.scheduler import VelocityCommand
+from lta_control.policies.mlp_policy import MlpPolicy
+
+GAIT_POOL = (Gait.stand, Gait.trot, Gait.run, Gait.limp, Gait.amble, Gait.hop)
+
+
+def sampled_commands(
+    rng: np.random.Generator, duration: float, gaits=GAIT_POOL, v_max: float = 1.0, wz_max: float = 0.5
+) -> CommandFn:
+    segs = []
+    t = 0.5
+    v0 = np.zeros(2)
+    while t < duration:
+        T = float(rng.uniform(1.5, 3.0))
+        g = gaits[int(rng.integers(len(gaits)))]
+        v1 = np.array([rng.uniform(0.0, v_max), rng.uniform(-wz_max, wz_max)]) if g is not Gait.stand else np.zeros(2)
+        segs.append((t, T, float(rng.uniform(0.0, 0.5)), v0.copy(), v1, g))
+        v0, t = v1, t + T
+    amp = rng.uniform(0.0, 0.15, 3)
+    freq = rng.uniform(0.1, 0.4, 3)
+    ph = rng.uniform(0, 2 * np.pi, 3)
+
+    def at(t: float) -> tuple[VelocityCommand, np.ndarray]:
+        dp = amp * np.sin(2 * np.pi * freq * t + ph) - amp * np.sin(ph)
+        for t0, T, tacc, va, vb, g in segs:
+            if t0 <= t < t0 + T:
+                w = 1.0 if tacc <= 0 else min(1.0, (t - t0) / tacc)
+                v = va + w * (vb - va)
+                return VelocityCommand(float(v[0]), 0.0, float(v[1]), g), dp
+        return VelocityCommand(0.0, 0.0, 0.0, Gait.stand), dp
+
+    return at
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m app.lta_m_imitation")
+    p.add_argument("--episodes", type=int, default=10)
+    p.add_argument("--duration", type=float, default=8.0)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--policy", type=Path)
+    p.add_argument("--beta", type=float, default=1.0)
+    p.add_argument("--noise", type=float, default=0.02)
+    a = p.parse_args(argv)
+    pol = MlpPolicy.load(a.policy) if a.policy else None
+    obs, exp = [], []
+    t0 = time.time()
+    for ep in range(a.episodes):
+        rng = np.random.default_rng(a.seed * 1000 + ep)
+        cfg = RolloutConfig(
+            duration_s=a.duration, seed=a.seed * 1000 + ep, beta=a.beta, action_noise=a.noise, record=True
+        )
+        out = run_episode(cfg, pol, sampled_commands(rng, a.duration))
+        keep = len(out["obs"]) - (250 if out["fell"] else 0)  # drop the last 0.5 s before a fall
+        if keep > 0:
+            obs.append(out["obs"][:keep])
+            exp.append(out["expert"][:keep])
+        n = sum(len(o) for o in obs)
+        el = time.time() - t0
+        print(
+            f"[{ep + 1}/{a.episodes}] fell={out['fell']} samples={n} "
+            f"elapsed={el:.0f}s eta={el / (ep + 1) * (a.episodes - ep - 1):.0f}s",
+            flush=True,
+        )
+        a.out.parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(a.out, obs=np.concatenate(obs), expert=np.concatenate(exp))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

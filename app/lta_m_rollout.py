@@ -1,0 +1,169 @@
+"""Headless runs of the LTA-M stack in MuJoCo (walk, evaluate, imitation data).
+
+One episode: MuJoCo (1 kHz PD) → seeded sensor noise → state estimator → LtaMController
+(BGS → π_LM → Kalman → loco WBC) → PD set-points. The leg action comes from π_LM, or
+from the *expert* — the model-based kinematic walker run in shadow on the same
+estimate, its set-points converted to pure-PD targets (``expert_action``) — or a DAgger
+mix of both; every tick can be recorded as (o_LM, expert a_LM) for behaviour cloning.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from app.backends.mujoco_sim import MujocoSim
+from lta_control.estimation.state_estimator import EstimatorConfig, StateEstimator
+from lta_control.gait.gait_table import Gait
+from lta_control.gait.scheduler import VelocityCommand
+from lta_control.policies.kinematic_walker import KinematicWalker
+from lta_control.policies.lta_m_controller import LtaMController, SensorInputs
+from lta_control.policies.mlp_policy import MlpPolicy
+from lta_control.types import BaseState, ImuSample, JointCommand
+from robots import registry
+
+#: (t) -> (U_cmd, p_cmd offset from the nominal EE (3,), M_cmd frames)
+CommandFn = Callable[[float], tuple[VelocityCommand, np.ndarray]]
+
+
+@dataclass
+class RolloutConfig:
+    robot: str = registry.DEFAULT
+    duration_s: float = 5.0
+    seed: int = 0
+    dt: float = 0.002
+    beta: float = 1.0  # probability per tick that the expert's action is executed (DAgger)
+    action_noise: float = 0.0  # rad, N(0, σ) on executed leg targets (DART-style)
+    record: bool = False
+    gyro_noise: float = 0.002
+    acc_noise: float = 0.02
+    encoder_noise: float = 1e-4
+    friction: tuple[float, float] = (0.7, 1.0)
+    fall_height: float = 0.3  # m: base below this (or tilted past fall_tilt) = fallen
+    fall_tilt: float = 0.8  # rad
+    sim_factory: Callable[..., MujocoSim] | None = None
+    log: dict = field(default_factory=dict)
+
+
+def expert_action(ctl: LtaMController, cmd: JointCommand, sim_half_period: float = 0.001) -> np.ndarray:
+    """The walker's set-point, velocity and feed-forward as one pure-PD leg target:
+    ``q + q̇_d Δ + (τ_ff + K_d q̇_d) / K_p`` (same torque at the current state), Δp_ref = 0."""
+    legs = ctl.leg_joints
+    a = np.zeros(ctl.actions.dim)
+    kp, kd = ctl.kp[legs], ctl.kd[legs]
+    dq = cmd.dq[legs]
+    a[ctl.actions.q_ref] = cmd.q[legs] + dq * sim_half_period + (cmd.tau_ff[legs] + kd * dq) / kp
+    return a
+
+
+def run_episode(cfg: RolloutConfig, policy: MlpPolicy | None, commands: CommandFn) -> dict:
+    """One episode; returns per-tick arrays (``obs``, ``expert`` if recorded) and the truth
+    traces the evaluation scores (see ``app/lta_m_evaluate.py``)."""
+    desc = registry.get(cfg.robot)
+    rng = np.random.default_rng(cfg.seed)
+    ctl = LtaMController(desc, policy)
+    f = ctl.frames
+    q0 = f.home_q()
+    q0[f.iq] += rng.uniform(-0.02, 0.02, len(f.iq))
+    q_sim = np.concatenate([q0[:7], f.joints_of(q0)])
+    sim = cfg.sim_factory(desc, q_sim) if cfg.sim_factory else MujocoSim(desc, q_sim)
+    friction = float(rng.uniform(*cfg.friction))
+    sim.scale_floor_friction(friction)
+    ctl.reset(q0)
+    p_nom = ctl.p_cmd.copy()
+    walker = KinematicWalker(desc) if (cfg.beta > 0.0 or cfg.record) else None
+    if walker is not None:
+        walker.reset(q0)
+    est = StateEstimator(desc, EstimatorConfig(dt=cfg.dt))
+    est.reset(q0[:3].copy(), q0[3:7].copy())
+    n = round(cfg.duration_s / cfg.dt)
+    obs, expert = [], []
+    tr: dict[str, list] = {k: [] for k in ("t", "base_pos", "base_quat", "base_vel", "base_omega", "contact")}
+    tr |= {k: [] for k in ("c_ref", "v_cmd", "p_ee", "R_ee", "p_cmd_w", "R_cmd_w", "gait")}
+    ws = BaseState(np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(3))
+    fell, t_fall = False, None
+    for k in range(n):
+        t = k * cfg.dt
+        m = sim.read()
+        assert m.imu is not None
+        imu = ImuSample(
+            m.imu.gyro + rng.normal(0, cfg.gyro_noise, 3), m.imu.acc + rng.normal(0, cfg.acc_noise, 3)
+        )
+        q_enc = m.q + rng.normal(0, cfg.encoder_noise, m.q.shape)
+        e = est.update(imu, q_enc, m.dq, m.foot_contact)
+        ws.position, ws.quat_xyzw, ws.lin_vel, ws.ang_vel = e.base_pos, e.base_quat, e.base_lin_vel, e.base_ang_vel
+        tau = m.tau if m.tau is not None else np.zeros(len(m.q))
+        sensors = SensorInputs(q_enc, m.dq, tau, m.foot_contact)
+        cmd, dp_cmd = commands(t)
+        o = ctl.observe(ws, sensors, cmd, p_nom + dp_cmd)
+        a_exp = expert_action(ctl, walker.step(t, ws, q_enc, cmd)) if walker is not None else None
+        if a_exp is not None and (cfg.beta >= 1.0 or rng.random() < cfg.beta):
+            a = a_exp.copy()
+        else:
+            assert policy is not None, "beta < 1 needs a policy"
+            a = policy.act(o).copy()
+        if cfg.action_noise > 0.0:
+            a[ctl.actions.q_ref] += rng.normal(0, cfg.action_noise, ctl.actions.n_legs)
+        if cfg.record:
+            obs.append(o.copy())
+            expert.append(a_exp)
+        jc = ctl.apply(ws, sensors, a)
+        sim.send(jc)
+        sim.advance(cfg.dt)
+        ref = ctl.reference
+        _trace(tr, t, m, ctl, ref, cmd)
+        R = _quat_R(m.base_quat)
+        if m.base_pos[2] < cfg.fall_height or np.arccos(np.clip(R[2, 2], -1, 1)) > cfg.fall_tilt:
+            fell, t_fall = True, t
+            break
+    out = {k: np.array(v) for k, v in tr.items() if k != "gait"}
+    out["gait"] = tr["gait"]
+    out |= {"fell": fell, "t_fall": t_fall, "friction": friction, "qp_failures": ctl.wbc.failures}
+    if cfg.record:
+        out["obs"] = np.array(obs)
+        out["expert"] = np.array(expert)
+    return out
+
+
+def _quat_R(qxyzw: np.ndarray) -> np.ndarray:
+    x, y, z, w = qxyzw
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _trace(tr: dict, t: float, m, ctl: LtaMController, ref, cmd: VelocityCommand) -> None:
+    tr["t"].append(t)
+    tr["base_pos"].append(m.base_pos)
+    tr["base_quat"].append(m.base_quat)
+    tr["base_vel"].append(m.base_lin_vel)
+    tr["base_omega"].append(m.base_ang_vel)
+    tr["contact"].append(m.foot_contact)
+    tr["c_ref"].append(ref.c_ref.copy())
+    tr["v_cmd"].append((cmd.vx, cmd.vy, cmd.wz))
+    tr["p_cmd_w"].append(ctl.p_cmd_world.copy())
+    tr["R_cmd_w"].append(ctl.R_cmd_world.copy())
+    tr["gait"].append(ref.gait.value if not ref.kappa else "transition")
+    # The EE pose from the *measured* joints on the true base (what a tracker would see).
+    kin, f = ctl.kin, ctl.frames
+    import pinocchio as pin
+
+    qm = ctl._qm.copy()
+    qm[:3], qm[3:7] = m.base_pos, m.base_quat
+    qm[f.iq] = m.q
+    pin.framesForwardKinematics(kin.model, ctl._meas, qm)
+    M = ctl._meas.oMf[f.ee]
+    tr["p_ee"].append(M.translation.copy())
+    tr["R_ee"].append(M.rotation.copy())
+
+
+def constant_commands(v: float, gait: Gait = Gait.trot) -> CommandFn:
+    cmd = VelocityCommand(v, 0.0, 0.0, gait)
+    zero = np.zeros(3)
+    return lambda t: (cmd if t > 0.5 else VelocityCommand(0.0, 0.0, 0.0, Gait.stand), zero)

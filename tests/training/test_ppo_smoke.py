@@ -1,0 +1,46 @@
+"""PPO (rsl_rl) on the real LTA-M environment, smoke-sized: finite losses, and the
+exported numpy policy gives the trained actor's actions."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from app.lta_m_train import TrainConfig, train
+from lta_control.policies.mlp_policy import MlpPolicy, random_policy
+
+
+def test_ppo_smoke_losses_finite_and_export_matches(tmp_path: Path, monkeypatch) -> None:
+    shell = random_policy(93, 15, seed=3)
+    shell.obs_std[:] = 10.0  # the untrained layers see small inputs
+    shell.act_scale[:] = 0.05
+    from app.backends.mujoco_sim import MujocoSim  # noqa: F401  (the env builds real MuJoCo sims)
+    from lta_control.policies.lta_m_controller import LtaMController
+    from robots import registry
+
+    ctl = LtaMController(registry.get("b1_z1"), None)
+    shell.act_offset[:12] = ctl.q_home[ctl.frames.iq[ctl.leg_joints]]  # stand-still targets
+    path = tmp_path / "init.npz"
+    shell.save(path)
+    s = train(TrainConfig(out=tmp_path / "run", init=str(path), iterations=1, envs=2, steps_per_env=8))
+    assert s["losses"], "no PPO update ran"
+    for row in s["losses"]:
+        assert all(math.isfinite(v) for v in row.values()), row
+    assert (tmp_path / "run" / "policy.pt").is_file()
+    assert list((tmp_path / "run").glob("events.out.tfevents.*"))
+    assert list((tmp_path / "run").glob("model_*.pt"))
+    exported = MlpPolicy.load(tmp_path / "run" / "policy.npz", obs_dim=93, act_dim=15)
+    runner, env = s["runner"], s["env"]
+    obs_td = env.get_observations()
+    with torch.inference_mode():
+        y = runner.alg.get_policy()(obs_td).double().numpy()
+    a_torch = shell.act_offset + shell.act_scale * y
+    for i in range(env.num_envs):
+        np.testing.assert_allclose(exported.act(env._obs[i]), a_torch[i], atol=1e-4)
+    jit = torch.jit.load(str(tmp_path / "run" / "policy.pt"))
+    with torch.inference_mode():
+        yj = jit(obs_td["policy"]).double().numpy()
+    np.testing.assert_allclose(yj, y, atol=1e-5)
