@@ -121,6 +121,12 @@ def _walk_parser(sub: argparse._SubParsersAction) -> None:
         help="what the controller sees: the state estimator (default) or the simulator's state",
     )
     p.add_argument("--report", type=Path, help="write the report JSON here")
+    p.add_argument(
+        "--locomotion",
+        default="kinematic",
+        choices=("kinematic", "lta-m"),
+        help="legs: the model-based kinematic walker (default: measures better, see notes) or π_LM",
+    )
 
 
 def cmd_walk(args: argparse.Namespace) -> int:
@@ -140,7 +146,12 @@ def cmd_walk(args: argparse.Namespace) -> int:
     )
     try:
         check(cfg)
-        report = run_walk(cfg, parse(args.profile, args.duration))
+        if args.locomotion == "lta-m":
+            from app.lta_m_walk import run_lta_m_walk
+
+            report = run_lta_m_walk(cfg, parse(args.profile, args.duration))
+        else:
+            report = run_walk(cfg, parse(args.profile, args.duration))
     except (ProfileError, WalkError, KeyError) as exc:
         print(f"lta-console walk: {exc}", file=sys.stderr)
         return 2
@@ -270,6 +281,9 @@ def main(argv: list[str] | None = None) -> int:
     from app.lta_m_train import add_parser as _train_parser
 
     _train_parser(sub)
+    from app.lta_m_evaluate import add_parser as _evaluate_parser
+
+    _evaluate_parser(sub)
     sub.add_parser("robots", help="list the robots in the registry")
     s = sub.add_parser("serve", help="start the operator console (MuJoCo in real time + browser UI)")
     s.add_argument("--robot", default=None, help=f"one of {registry.names()} (default {registry.DEFAULT})")

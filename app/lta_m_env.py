@@ -23,7 +23,7 @@ not pay here (physics is ~10 % of a step); see the notes for the measured step r
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -33,7 +33,7 @@ from tensordict import TensorDict
 
 from app.backends.mujoco_sim import MujocoSim
 from app.lta_m_imitation import GAIT_POOL, sampled_commands
-from app.lta_m_rollout import _quat_R
+from app.lta_m_rollout import quat_matrix
 from lta_control.estimation.state_estimator import EstimatorConfig, StateEstimator
 from lta_control.policies.lta_m_controller import LtaMController, SensorInputs
 from lta_control.policies.mlp_policy import MlpPolicy
@@ -53,8 +53,8 @@ class EnvConfig:
     dt: float = 0.002
     fall_height: float = 0.3
     fall_tilt: float = 0.8
-    noise: SensorNoiseSigma = SensorNoiseSigma()
-    weights: RewardWeights = RewardWeights()
+    noise: SensorNoiseSigma = field(default_factory=SensorNoiseSigma)
+    weights: RewardWeights = field(default_factory=RewardWeights)
     v_max: float = 1.5
     wz_max: float = 1.0
 
@@ -105,16 +105,23 @@ class _One:
         m = sim.read()
         assert m.imu is not None and m.foot_force is not None
         n = c.noise
-        imu = ImuSample(m.imu.gyro + n.gyro * rng.standard_normal(3), m.imu.acc + n.acc * rng.standard_normal(3))
+        imu = ImuSample(
+            m.imu.gyro + n.gyro * rng.standard_normal(3), m.imu.acc + n.acc * rng.standard_normal(3)
+        )
         q = m.q + n.q * rng.standard_normal(m.q.shape)
         dq = m.dq + n.dq * rng.standard_normal(m.dq.shape)
         tau = (m.tau if m.tau is not None else np.zeros(len(m.q))) + n.tau * rng.standard_normal(m.q.shape)
         contact = (m.foot_force + n.force * rng.standard_normal(4)) > sim.contact_threshold
         e = self.est.update(imu, q, dq, contact)
         ws = self.ws
-        ws.position, ws.quat_xyzw, ws.lin_vel, ws.ang_vel = e.base_pos, e.base_quat, e.base_lin_vel, e.base_ang_vel
+        ws.position, ws.quat_xyzw, ws.lin_vel, ws.ang_vel = (
+            e.base_pos,
+            e.base_quat,
+            e.base_lin_vel,
+            e.base_ang_vel,
+        )
         self.m, self.sensors = m, SensorInputs(q, dq, tau, contact)
-        cmd, dp = self.commands(self.t)
+        cmd, _ = self.commands(self.t)
         self.cmd = cmd
         seg = min(int(self.t / 3.0), len(self.p_targets) - 1)
         obs = self.ctl.observe(ws, self.sensors, cmd, self.p_nom + self.p_targets[seg])
@@ -132,7 +139,7 @@ class _One:
         self.k += 1
         r, terms = self._reward(a)
         m = sim.read()
-        R = _quat_R(m.base_quat)
+        R = quat_matrix(m.base_quat)
         fell = bool(m.base_pos[2] < c.fall_height or np.arccos(np.clip(R[2, 2], -1, 1)) > c.fall_tilt)
         timeout = self.k >= round(c.episode_s / c.dt)
         self.a_prev = a.copy()
@@ -140,20 +147,26 @@ class _One:
 
     def privileged(self) -> np.ndarray:
         m = self.m
-        R = _quat_R(m.base_quat)
+        R = quat_matrix(m.base_quat)
         yaw = np.arctan2(R[1, 0], R[0, 0])
         cy, sy = np.cos(yaw), np.sin(yaw)
         v = m.base_lin_vel
         return np.array(
-            [cy * v[0] + sy * v[1], -sy * v[0] + cy * v[1], v[2], m.base_pos[2], self.dr.friction,
-             self.dr.base_mass_offset]
+            [
+                cy * v[0] + sy * v[1],
+                -sy * v[0] + cy * v[1],
+                v[2],
+                m.base_pos[2],
+                self.dr.friction,
+                self.dr.base_mass_offset,
+            ]
         )
 
     def _reward(self, a: np.ndarray) -> tuple[float, dict]:
         ctl, m, f = self.ctl, self.m, self.ctl.frames
         acts, ref = ctl.actions, ctl.reference
         assert ref is not None
-        R = _quat_R(m.base_quat)
+        R = quat_matrix(m.base_quat)
         yaw = np.arctan2(R[1, 0], R[0, 0])
         cy, sy = np.cos(yaw), np.sin(yaw)
         v = m.base_lin_vel
@@ -216,7 +229,9 @@ class LtaMVecEnv(VecEnv):
     def get_observations(self) -> TensorDict:
         pol = torch.as_tensor(self._norm(self._obs), dtype=torch.float32)
         priv = torch.as_tensor(self._priv, dtype=torch.float32)
-        return TensorDict({"policy": pol, "critic": torch.cat([pol, priv], dim=1)}, batch_size=[self.num_envs])
+        return TensorDict(
+            {"policy": pol, "critic": torch.cat([pol, priv], dim=1)}, batch_size=[self.num_envs]
+        )
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
         y = actions.detach().cpu().double().numpy()

@@ -36,7 +36,11 @@ def sampled_commands(
     while t < duration:
         T = float(rng.uniform(1.5, 3.0))
         g = gaits[int(rng.integers(len(gaits)))]
-        v1 = np.array([rng.uniform(0.0, v_max), rng.uniform(-wz_max, wz_max)]) if g is not Gait.stand else np.zeros(2)
+        v1 = (
+            np.array([rng.uniform(0.0, v_max), rng.uniform(-wz_max, wz_max)])
+            if g is not Gait.stand
+            else np.zeros(2)
+        )
         segs.append((t, T, float(rng.uniform(0.0, 0.5)), v0.copy(), v1, g))
         v0, t = v1, t + T
     amp = rng.uniform(0.0, 0.15, 3)
@@ -86,7 +90,9 @@ def main(argv: list[str] | None = None) -> int:
             flush=True,
         )
         a.out.parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(a.out, obs=np.concatenate(obs), expert=np.concatenate(exp))
+        tmp = a.out.with_suffix(".tmp.npz")
+        np.savez_compressed(tmp, obs=np.concatenate(obs), expert=np.concatenate(exp))
+        tmp.replace(a.out)  # readers never see a half-written file
     return 0
 
 

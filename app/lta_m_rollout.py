@@ -13,6 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
 
 from app.backends.mujoco_sim import MujocoSim
 from lta_control.estimation.state_estimator import EstimatorConfig, StateEstimator
@@ -93,7 +94,12 @@ def run_episode(cfg: RolloutConfig, policy: MlpPolicy | None, commands: CommandF
         )
         q_enc = m.q + rng.normal(0, cfg.encoder_noise, m.q.shape)
         e = est.update(imu, q_enc, m.dq, m.foot_contact)
-        ws.position, ws.quat_xyzw, ws.lin_vel, ws.ang_vel = e.base_pos, e.base_quat, e.base_lin_vel, e.base_ang_vel
+        ws.position, ws.quat_xyzw, ws.lin_vel, ws.ang_vel = (
+            e.base_pos,
+            e.base_quat,
+            e.base_lin_vel,
+            e.base_ang_vel,
+        )
         tau = m.tau if m.tau is not None else np.zeros(len(m.q))
         sensors = SensorInputs(q_enc, m.dq, tau, m.foot_contact)
         cmd, dp_cmd = commands(t)
@@ -114,7 +120,7 @@ def run_episode(cfg: RolloutConfig, policy: MlpPolicy | None, commands: CommandF
         sim.advance(cfg.dt)
         ref = ctl.reference
         _trace(tr, t, m, ctl, ref, cmd)
-        R = _quat_R(m.base_quat)
+        R = quat_matrix(m.base_quat)
         if m.base_pos[2] < cfg.fall_height or np.arccos(np.clip(R[2, 2], -1, 1)) > cfg.fall_tilt:
             fell, t_fall = True, t
             break
@@ -127,7 +133,7 @@ def run_episode(cfg: RolloutConfig, policy: MlpPolicy | None, commands: CommandF
     return out
 
 
-def _quat_R(qxyzw: np.ndarray) -> np.ndarray:
+def quat_matrix(qxyzw: np.ndarray) -> np.ndarray:
     x, y, z, w = qxyzw
     return np.array(
         [
@@ -152,8 +158,6 @@ def _trace(tr: dict, t: float, m, ctl: LtaMController, ref, cmd: VelocityCommand
     tr["gait"].append(ref.gait.value if not ref.kappa else "transition")
     # The EE pose from the *measured* joints on the true base (what a tracker would see).
     kin, f = ctl.kin, ctl.frames
-    import pinocchio as pin
-
     qm = ctl._qm.copy()
     qm[:3], qm[3:7] = m.base_pos, m.base_quat
     qm[f.iq] = m.q

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from lta_control.policies.mlp_policy import MlpPolicy, file_sha256
+from lta_control.policies.mlp_policy import MlpPolicy
 from lta_control.training.ppo_config import ppo_config
 from lta_control.training.torch_policy import load_into, to_numpy_policy
 

@@ -16,9 +16,9 @@ every target of the tests' sweep is then reached exactly (``LtaMConfig.pointing_
 
 from __future__ import annotations
 
-import numpy as np
+import math
 
-_UP = np.array([0.0, 0.0, 1.0])
+import numpy as np
 
 
 def rot_z(yaw: float) -> np.ndarray:
@@ -37,23 +37,25 @@ def pointing_rotation(direction: np.ndarray, roll: float = 0.0) -> np.ndarray:
 
     A direction along ±up has no unique ẑ: the frame's x axis of the caller (base yaw)
     is used in place of up there (ẑ = -x̂_yaw when pointing up, +x̂_yaw pointing down),
-    so the result stays continuous approaching from the front.
+    so the result stays continuous approaching from the front. Scalar arithmetic (this
+    runs every 500 Hz tick; numpy's cross and norm on 3-vectors cost ~10 µs each).
     """
-    d = np.asarray(direction, dtype=float)
-    n = float(np.linalg.norm(d))
+    dx, dy, dz = (float(v) for v in direction)
+    n = math.sqrt(dx * dx + dy * dy + dz * dz)
     if n < 1e-9:
         raise ValueError("pointing_rotation: zero direction")
-    x = d / n  # eq 6.4
-    z = _UP - (_UP @ x) * x  # eq 6.5 numerator
-    nz = float(np.linalg.norm(z))
+    x0, x1, x2 = dx / n, dy / n, dz / n  # eq 6.4
+    z0, z1, z2 = -x2 * x0, -x2 * x1, 1.0 - x2 * x2  # eq 6.5 numerator: α - (α·x̂) x̂
+    nz = math.sqrt(z0 * z0 + z1 * z1 + z2 * z2)
     if nz < 1e-6:
-        ref = np.array([-np.sign(x[2]), 0.0, 0.0])
-        z = ref - (ref @ x) * x
-        nz = float(np.linalg.norm(z))
-    z /= nz
-    y = np.cross(z, x)  # eq 6.6
-    y /= np.linalg.norm(y)
-    R = np.column_stack([x, y, z])  # eq 6.7
+        r = -math.copysign(1.0, x2)  # reference axis ±x of the yaw frame
+        d = r * x0
+        z0, z1, z2 = r - d * x0, -d * x1, -d * x2
+        nz = math.sqrt(z0 * z0 + z1 * z1 + z2 * z2)
+    z0, z1, z2 = z0 / nz, z1 / nz, z2 / nz
+    y0, y1, y2 = z1 * x2 - z2 * x1, z2 * x0 - z0 * x2, z0 * x1 - z1 * x0  # eq 6.6: ẑ × x̂
+    ny = math.sqrt(y0 * y0 + y1 * y1 + y2 * y2)
+    R = np.array([[x0, y0 / ny, z0], [x1, y1 / ny, z1], [x2, y2 / ny, z2]])  # eq 6.7
     return R @ rot_x(roll) if roll else R
 
 
@@ -63,6 +65,13 @@ def rpy(R: np.ndarray) -> np.ndarray:
     pitch = -np.arcsin(np.clip(R[2, 0], -1.0, 1.0))
     yaw = np.arctan2(R[1, 0], R[0, 0])
     return np.array([roll, pitch, yaw])
+
+
+def ee_position_world(p_cmd: np.ndarray, base_pos: np.ndarray, base_yaw: float) -> np.ndarray:
+    """p_cmd = [x_B{x,y,yaw}, y_B{x,y,yaw}, z_W] → world position (m)."""
+    c, s = math.cos(base_yaw), math.sin(base_yaw)
+    x, y = float(p_cmd[0]), float(p_cmd[1])
+    return np.array([base_pos[0] + c * x - s * y, base_pos[1] + s * x + c * y, float(p_cmd[2])])
 
 
 def ee_target_world(

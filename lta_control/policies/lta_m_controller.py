@@ -36,7 +36,7 @@ from lta_control.gait.scheduler import (
     VelocityCommand,
 )
 from lta_control.model.robot_frames import RobotFrames
-from lta_control.policies.ee_command import ee_target_world
+from lta_control.policies.ee_command import ee_position_world, ee_target_world
 from lta_control.policies.ee_reference_filter import EeReferenceFilter, ReferenceFilterConfig
 from lta_control.policies.lta_m_layout import (
     ActionLayout,
@@ -215,10 +215,11 @@ class LtaMController:
         p_filt = self.kalman.update(self.p_cmd + dp)
         R = pin.Quaternion(est.quat_xyzw[3], *est.quat_xyzw[:3]).toRotationMatrix()
         yaw = float(np.arctan2(R[1, 0], R[0, 0]))
-        p_w, _ = ee_target_world(p_filt, est.position, yaw)
-        _, R_cmd = ee_target_world(self.p_cmd, est.position, yaw, origin=self.config.pointing_origin)
+        p_w = ee_position_world(p_filt, est.position, yaw)
+        self.p_cmd_world, R_cmd = ee_target_world(
+            self.p_cmd, est.position, yaw, origin=self.config.pointing_origin
+        )
         self.p_ref_world, self.R_cmd_world = p_w, R_cmd
-        self.p_cmd_world, _ = ee_target_world(self.p_cmd, est.position, yaw)
         q = self.q
         q[:3], q[3:7] = est.position, est.quat_xyzw
         dq = self.wbc.solve(q, action[a.q_ref], sensors.dq[self.leg_joints], p_w, R_cmd)

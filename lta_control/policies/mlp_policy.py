@@ -10,6 +10,7 @@ and from torch). Measured here: see bench/lta_m_tick.py.
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -141,6 +142,6 @@ def random_policy(obs_dim: int, act_dim: int, seed: int = 0, hidden: tuple[int, 
     """An untrained policy (He-uniform layers, identity normalisation): for tests."""
     rng = np.random.default_rng(seed)
     dims = (obs_dim, *hidden, act_dim)
-    Ws = [rng.uniform(-1, 1, (o, i)) * np.sqrt(6.0 / i) for i, o in zip(dims[:-1], dims[1:], strict=True)]
+    Ws = [rng.uniform(-1, 1, (o, i)) * np.sqrt(6.0 / i) for i, o in itertools.pairwise(dims)]
     bs = [np.zeros(o) for o in dims[1:]]
     return MlpPolicy(Ws, bs, np.zeros(obs_dim), np.ones(obs_dim), np.zeros(act_dim), np.ones(act_dim))

@@ -57,5 +57,5 @@ def test_target_frames_follow_base_xy_and_yaw_not_height() -> None:
     p, R = ee_target_world(np.array([0.6, 0.0, 0.45]), base, np.pi / 2)
     np.testing.assert_allclose(p, [1.0, 2.6, 0.45], atol=1e-12)  # x_B turned 90°, z world
     np.testing.assert_allclose(R, rot_z(np.pi / 2), atol=1e-12)  # level, facing +y
-    p2, _ = ee_target_world(np.array([0.6, 0.0, 0.45]), base + [0, 0, 0.2], np.pi / 2)
+    p2, _ = ee_target_world(np.array([0.6, 0.0, 0.45]), base + np.array([0, 0, 0.2]), np.pi / 2)
     assert p2[2] == 0.45  # base height does not feed back into z

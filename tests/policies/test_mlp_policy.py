@@ -38,7 +38,7 @@ def test_roundtrip_and_batch_agree(tmp_path: Path) -> None:
 def test_bad_files_are_named(tmp_path: Path) -> None:
     bad = tmp_path / "bad.npz"
     bad.write_text("not a zip")
-    with pytest.raises(PolicyFileError, match="bad.npz"):
+    with pytest.raises(PolicyFileError, match=r"bad\.npz"):
         MlpPolicy.load(bad)
     random_policy(10, 15).save(tmp_path / "small.npz")
     with pytest.raises(PolicyFileError, match="obs_dim 10"):

@@ -67,7 +67,9 @@ def test_cartesian_log_task_jacobian_and_error(kin, frames, desc, seed: int) -> 
     kin.update(q)
     t = CartesianLogTask(kin, desc.ee_frame, kp=500.0, kd=0.2, dt=0.002)
     M = kin.placement(t.fid)
-    t.set_target(M.translation + [0.01, -0.02, 0.03], M.rotation @ pin.exp3(np.array([0.05, 0.0, -0.04])))
+    t.set_target(
+        M.translation + np.array([0.01, -0.02, 0.03]), M.rotation @ pin.exp3(np.array([0.05, 0.0, -0.04]))
+    )
     A, b = t.rows(kin)
     J_pos = _fd(kin, q, lambda k: k.placement(t.fid).translation)
     np.testing.assert_allclose(A[:3], J_pos, atol=1e-5)
@@ -104,7 +106,7 @@ def test_collision_row_is_the_distance_rate(kin, frames, desc, seed: int) -> Non
     q = _random_q(frames, np.random.default_rng(seed))
     kin.update(q)
     c = CollisionConstraint(kin, desc.base_frame, desc.ee_frame, d_influence=5.0, d_security=0.2)
-    C, lo, hi = c.rows(kin, 0.002)
+    C, lo, _ = c.rows(kin, 0.002)
     assert c.active
     dist = lambda k: [np.linalg.norm(k.placement(c.bid).translation - k.placement(c.eid).translation)]  # noqa: E731
     np.testing.assert_allclose(C, _fd(kin, q, dist), atol=1e-5)
@@ -147,7 +149,7 @@ def test_targets_about_the_nominal_ee_are_reached_pointing(kin, frames, offset) 
     q = frames.home_q()
     kin.update(q)
     target = kin.placement(frames.ee).translation + np.array(offset)
-    R = pointing_rotation(target - (q[:3] + [0.0, 0.0, 0.64]))  # the controller's pointing origin
+    R = pointing_rotation(target - (q[:3] + np.array([0.0, 0.0, 0.64])))  # the controller's pointing origin
     wbc, _ = _wbc_run(kin, frames, target, R, 1000)
     e = wbc.ee_task.error(kin)
     assert np.linalg.norm(e[:3]) < 2e-3 and np.linalg.norm(e[3:]) < 1e-2

@@ -1,0 +1,162 @@
+"""``lta-console evaluate``: the thesis Table 6.1 experiments (§6.3.1) in MuJoCo.
+
+``--experiment constant``: U_cmd = [0.75, 0, 0] m/s, the gait cycled through the pool
+[trot, run, limp, amble, hop] every 2 s (π_G not used, as in the thesis); ``sinusoidal``:
+v_x = 1.1 sin(2π t / 10) m/s and ω_z = 0.5 sin(2π t / 10) rad/s with the same gait cycle.
+Both with p_cmd = nominal EE + [0.3 sin(2π 0.2 t), 0.3 sin(2π 0.25 t), 0.6 sin(2π 0.15 t)] m
+(x, y in the base-yaw frame, z world; the thesis gives amplitudes, not frequencies).
+The first second is standing (commands ramp in over it). Duration 11 s.
+
+``--locomotion lta-m``: legs from the shipped π_LM; ``kinematic``: legs from the
+model-based kinematic walker (its set-points as pure-PD targets) — both through the same
+Kalman filter + loco-manipulation WBC for the arm, so the rows differ only in the legs.
+
+Report keys (means over the run, truth from the simulator): ``fell``, ``p_err_m``
+(‖p_EE − p_cmd‖), ``theta_err_rad`` (‖log(R_cmd R_EEᵀ)‖), ``v_b_err_mps``
+(‖[v_x, v_y] − command‖, base-yaw frame), ``c_err_avg_pct`` (foot-ticks whose contact
+differs from the BGS' c_ref, %), ``omega_b_err_radps`` (‖ω_B − [0, 0, ω_z^cmd]‖),
+``gaits`` (deployed, in order), ``policy_sha256``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from app.lta_m_rollout import RolloutConfig, quat_matrix, run_episode
+from lta_control.gait.gait_table import Gait
+from lta_control.gait.scheduler import VelocityCommand
+from lta_control.policies.mlp_policy import MlpPolicy, file_sha256
+from robots import registry
+
+CYCLE = (Gait.trot, Gait.run, Gait.limp, Gait.amble, Gait.hop)
+DURATION_S = 11.0
+SHIPPED = Path(__file__).resolve().parents[1] / "lta_control" / "policies" / "weights" / "lta_m_b1_z1.npz"
+
+
+def experiment(name: str):
+    if name not in ("constant", "sinusoidal"):
+        raise ValueError(f"--experiment {name!r}: choose constant or sinusoidal")
+
+    def at(t: float):
+        if t < 1.0:
+            return VelocityCommand(0.0, 0.0, 0.0, Gait.stand), np.zeros(3)
+        s = t - 1.0
+        gait = CYCLE[int(s // 2.0) % len(CYCLE)]
+        w = min(1.0, s / 0.5)
+        if name == "constant":
+            vx, wz = 0.75 * w, 0.0
+        else:
+            vx, wz = 1.1 * np.sin(2 * np.pi * s / 10.0), 0.5 * np.sin(2 * np.pi * s / 10.0)
+        dp = w * np.array(
+            [
+                0.3 * np.sin(2 * np.pi * 0.2 * s),
+                0.3 * np.sin(2 * np.pi * 0.25 * s),
+                0.6 * np.sin(2 * np.pi * 0.15 * s),
+            ]
+        )
+        return VelocityCommand(float(vx), 0.0, float(wz), gait), dp
+
+    return at
+
+
+def score(tr: dict) -> dict:
+    """Table 6.1's mean errors from a run's traces (see the module docstring)."""
+    p_err = np.linalg.norm(tr["p_ee"] - tr["p_cmd_w"], axis=1)
+    th = np.array(
+        [np.linalg.norm(pin.log3(Rc @ Re.T)) for Rc, Re in zip(tr["R_cmd_w"], tr["R_ee"], strict=True)]
+    )
+    v_err, w_err = [], []
+    for q, v, w, c in zip(tr["base_quat"], tr["base_vel"], tr["base_omega"], tr["v_cmd"], strict=True):
+        R = quat_matrix(q)
+        yaw = np.arctan2(R[1, 0], R[0, 0])
+        cy, sy = np.cos(yaw), np.sin(yaw)
+        v_err.append(np.hypot(cy * v[0] + sy * v[1] - c[0], -sy * v[0] + cy * v[1] - c[1]))
+        w_err.append(np.linalg.norm(w - [0.0, 0.0, c[2]]))
+    c_err = 100.0 * float(np.mean(tr["contact"] != tr["c_ref"]))
+    gaits: list[str] = []
+    for g in tr["gait"]:
+        if g != "transition" and (not gaits or gaits[-1] != g):
+            gaits.append(g)
+    return {
+        "p_err_m": float(p_err.mean()),
+        "theta_err_rad": float(th.mean()),
+        "v_b_err_mps": float(np.mean(v_err)),
+        "c_err_avg_pct": c_err,
+        "omega_b_err_radps": float(np.mean(w_err)),
+        "gaits": gaits,
+    }
+
+
+def evaluate(
+    experiment_name: str,
+    terrain: str,
+    locomotion: str,
+    robot: str,
+    seed: int,
+    policy_path: Path = SHIPPED,
+    duration_s: float = DURATION_S,
+) -> dict:
+    registry.get(robot)
+    if locomotion not in ("lta-m", "kinematic"):
+        raise ValueError(f"--locomotion {locomotion!r}: choose lta-m or kinematic")
+    sim_factory = None
+    if terrain == "rough":
+        from app.backends.terrain import rough_sim_factory
+
+        sim_factory = rough_sim_factory(seed)
+    elif terrain != "flat":
+        raise ValueError(f"--terrain {terrain!r}: choose flat or rough")
+    pol = MlpPolicy.load(policy_path) if locomotion == "lta-m" else None
+    cfg = RolloutConfig(
+        robot=robot,
+        duration_s=duration_s,
+        seed=seed,
+        beta=1.0 if pol is None else 0.0,
+        sim_factory=sim_factory,
+    )
+    tr = run_episode(cfg, pol, experiment(experiment_name))
+    out = {
+        "experiment": experiment_name,
+        "terrain": terrain,
+        "locomotion": locomotion,
+        "robot": robot,
+        "seed": seed,
+        "fell": bool(tr["fell"]),
+        "t_fall": tr["t_fall"],
+        "duration_s": float(tr["t"][-1] + cfg.dt),
+        "qp_failures": int(tr["qp_failures"]),
+        "policy_sha256": file_sha256(policy_path) if pol is not None else None,
+    }
+    return out | score(tr)
+
+
+def cmd_evaluate(args) -> int:
+    try:
+        rep = evaluate(
+            args.experiment, args.terrain, args.locomotion, args.robot, args.seed, args.policy or SHIPPED
+        )
+    except (ValueError, KeyError) as exc:
+        print(f"lta-console evaluate: {exc}", file=sys.stderr)
+        return 2
+    if args.report:
+        args.report.parent.mkdir(parents=True, exist_ok=True)
+        args.report.write_text(json.dumps(rep, indent=2))
+    print(json.dumps(rep, indent=2))
+    return 0
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("evaluate", help="run a thesis Table 6.1 experiment (LTA-M) and report its errors")
+    p.add_argument("--experiment", required=True, choices=("constant", "sinusoidal"))
+    p.add_argument("--terrain", default="flat", choices=("flat", "rough"))
+    p.add_argument("--locomotion", default="lta-m", choices=("lta-m", "kinematic"))
+    p.add_argument("--robot", default=registry.DEFAULT)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--policy", type=Path, help="policy .npz (default: the shipped one)")
+    p.add_argument("--report", type=Path)
+    p.set_defaults(func=cmd_evaluate)
