@@ -2,7 +2,9 @@
 
 ``--experiment constant``: U_cmd = [0.75, 0, 0] m/s, the gait cycled through the pool
 [trot, run, limp, amble, hop] every 2 s (π_G not used, as in the thesis); ``sinusoidal``:
-v_x = 1.1 sin(2π t / 10) m/s and ω_z = 0.5 sin(2π t / 10) rad/s with the same gait cycle.
+v_x = 1.1 (1 − cos(2π t / 10)) / 2 m/s (0 to 1.1: the training range of Table 5.3 is
+v_x ∈ [0, 1.5], so the thesis' "amplitude 1.1" is read as forward speeds up to 1.1) and
+ω_z = 0.5 sin(2π t / 10) rad/s, with the same gait cycle.
 Both with p_cmd = nominal EE + [0.3 sin(2π 0.2 t), 0.3 sin(2π 0.25 t), 0.6 sin(2π 0.15 t)] m
 (x, y in the base-yaw frame, z world; the thesis gives amplitudes, not frequencies).
 The first second is standing (commands ramp in over it). Duration 11 s.
@@ -51,7 +53,8 @@ def experiment(name: str):
         if name == "constant":
             vx, wz = 0.75 * w, 0.0
         else:
-            vx, wz = 1.1 * np.sin(2 * np.pi * s / 10.0), 0.5 * np.sin(2 * np.pi * s / 10.0)
+            vx = 0.55 * (1.0 - np.cos(2 * np.pi * s / 10.0))
+            wz = 0.5 * np.sin(2 * np.pi * s / 10.0)
         dp = w * np.array(
             [
                 0.3 * np.sin(2 * np.pi * 0.2 * s),

@@ -83,9 +83,10 @@ class MlpPolicy:
 
     # -- files ----------------------------------------------------------------------------
     def save(self, path: Path) -> str:
-        """Write the policy to ``path`` (.npz); returns its sha256."""
-        arrays = {f"W{i}": W for i, W in enumerate(self.weights)}
-        arrays |= {f"b{i}": b for i, b in enumerate(self.biases)}
+        """Write the policy to ``path`` (.npz, layers stored as float32: half the size, and
+        the training side is float32 anyway); returns its sha256."""
+        arrays = {f"W{i}": W.astype(np.float32) for i, W in enumerate(self.weights)}
+        arrays |= {f"b{i}": b.astype(np.float32) for i, b in enumerate(self.biases)}
         arrays |= {
             "obs_mean": self.obs_mean,
             "obs_std": self.obs_std,
@@ -96,7 +97,7 @@ class MlpPolicy:
         }
         path.parent.mkdir(parents=True, exist_ok=True)
         with open(path, "wb") as fh:
-            np.savez(fh, **arrays)
+            np.savez_compressed(fh, **arrays)
         return file_sha256(path)
 
     @classmethod

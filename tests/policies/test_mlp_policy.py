@@ -24,7 +24,7 @@ def test_roundtrip_and_batch_agree(tmp_path: Path) -> None:
     obs = np.random.default_rng(2).normal(size=(8, 93))
     batch = pol.act_batch(obs)
     for i in range(8):
-        np.testing.assert_allclose(back.act(obs[i]), batch[i], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(back.act(obs[i]), batch[i], rtol=1e-5, atol=1e-5)  # float32 file
     # LeakyReLU by hand for one sample
     x = np.clip((obs[0] - pol.obs_mean) / pol.obs_std, -10, 10)
     for j, (W, b) in enumerate(zip(pol.weights, pol.biases, strict=True)):
