@@ -70,6 +70,8 @@ class _One:
         self.sim: MujocoSim | None = None
         self.base_body = None
         self.ws = BaseState(np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(3))
+        self._truth = self.ctl.kin.model.createData()
+        self._q_truth = pin.neutral(self.ctl.kin.model)
 
     def reset(self) -> np.ndarray:
         c, f, rng, ctl = self.cfg, self.ctl.frames, self.rng, self.ctl
@@ -170,9 +172,17 @@ class _One:
         yaw = np.arctan2(R[1, 0], R[0, 0])
         cy, sy = np.cos(yaw), np.sin(yaw)
         v = m.base_lin_vel
-        feet = np.array([ctl._meas.oMf[f.feet[k]].translation for k in FOOT_ORDER])  # est. base, measured q
+        # Foot slip from the simulator's truth (rewards may use privileged state): feet on the
+        # estimated base with noisy encoders, differentiated at 500 Hz, read ~1 m/s of noise
+        # (r_stab ≈ 23 per tick in the first PPO run, drowning every other term).
+        qt = self._q_truth
+        qt[:3], qt[3:7] = m.base_pos, m.base_quat
+        qt[f.iq] = m.q
+        pin.framesForwardKinematics(ctl.kin.model, self._truth, qt)
+        feet = np.array([self._truth.oMf[f.feet[k]].translation for k in FOOT_ORDER])
         v_feet = np.zeros((4, 3)) if self.feet_prev is None else (feet - self.feet_prev) / self.cfg.dt
         self.feet_prev = feet
+        feet_est = np.array([ctl._meas.oMf[f.feet[k]].translation for k in FOOT_ORDER])  # BGS' world
         dq = m.dq
         ddq = (dq - self.dq_prev) / self.cfg.dt
         self.dq_prev = dq.copy()
@@ -189,7 +199,7 @@ class _One:
             v_cmd=np.array([self.cmd.vx, self.cmd.vy, self.cmd.wz]),
             contact=self.sensors.contact,
             c_ref=ref.c_ref,
-            p_feet=feet,
+            p_feet=feet_est,
             p_feet_ref=ref.p_ref,
             v_feet=v_feet,
             omega_xy=(R.T @ m.base_ang_vel)[:2],

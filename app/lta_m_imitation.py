@@ -3,9 +3,9 @@
 ``python -m app.lta_m_imitation --episodes N --seed S --out out/bc/data.npz [--policy P --beta B]``
 
 Each episode samples a command schedule (Table 5.3 style, within what the expert was
-validated on): segments of 1.5-3 s with v_x ~ U(0, 1.0) m/s, ω_z ~ U(-0.5, 0.5) rad/s,
+validated on): segments of 1.5-3 s with v_x ~ U(0, --v-max) m/s, ω_z ~ U(±--wz-max) rad/s,
 a gait from the Ch. 6 pool and a ramp time t_acc ~ U(0, 0.5) s; p_cmd a sinusoid about
-the nominal EE (amplitudes U(0, 0.15) m, 0.1-0.4 Hz). The executed leg targets carry
+the nominal EE (amplitudes U(0, 1) · --arm-amp m per axis, 0.1-0.4 Hz). The executed leg targets carry
 N(0, 0.02 rad) noise (DART: the expert's labels then cover the states its own errors
 lead to); with ``--policy`` and ``--beta`` < 1 the student acts (DAgger).
 """
@@ -28,7 +28,12 @@ GAIT_POOL = (Gait.stand, Gait.trot, Gait.run, Gait.limp, Gait.amble, Gait.hop)
 
 
 def sampled_commands(
-    rng: np.random.Generator, duration: float, gaits=GAIT_POOL, v_max: float = 1.0, wz_max: float = 0.5
+    rng: np.random.Generator,
+    duration: float,
+    gaits=GAIT_POOL,
+    v_max: float = 1.0,
+    wz_max: float = 0.5,
+    arm_amp: tuple[float, float, float] = (0.15, 0.15, 0.15),
 ) -> CommandFn:
     segs = []
     t = 0.5
@@ -43,7 +48,7 @@ def sampled_commands(
         )
         segs.append((t, T, float(rng.uniform(0.0, 0.5)), v0.copy(), v1, g))
         v0, t = v1, t + T
-    amp = rng.uniform(0.0, 0.15, 3)
+    amp = rng.uniform(0.0, 1.0, 3) * np.asarray(arm_amp)
     freq = rng.uniform(0.1, 0.4, 3)
     ph = rng.uniform(0, 2 * np.pi, 3)
 
@@ -68,6 +73,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--policy", type=Path)
     p.add_argument("--beta", type=float, default=1.0)
     p.add_argument("--noise", type=float, default=0.02)
+    p.add_argument("--v-max", type=float, default=1.0)
+    p.add_argument("--wz-max", type=float, default=0.5)
+    p.add_argument("--gaits", nargs="+", default=[g.value for g in GAIT_POOL], help="gait pool to sample")
+    p.add_argument(
+        "--arm-amp", type=float, nargs=3, default=(0.15, 0.15, 0.15), help="p_cmd amplitudes x y z, m"
+    )
     a = p.parse_args(argv)
     pol = MlpPolicy.load(a.policy) if a.policy else None
     obs, exp = [], []
@@ -77,7 +88,9 @@ def main(argv: list[str] | None = None) -> int:
         cfg = RolloutConfig(
             duration_s=a.duration, seed=a.seed * 1000 + ep, beta=a.beta, action_noise=a.noise, record=True
         )
-        out = run_episode(cfg, pol, sampled_commands(rng, a.duration))
+        pool = tuple(Gait(g) for g in a.gaits)
+        cmds = sampled_commands(rng, a.duration, pool, a.v_max, a.wz_max, tuple(a.arm_amp))
+        out = run_episode(cfg, pol, cmds)
         keep = len(out["obs"]) - (250 if out["fell"] else 0)  # drop the last 0.5 s before a fall
         if keep > 0:
             obs.append(out["obs"][:keep])

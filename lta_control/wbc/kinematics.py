@@ -64,14 +64,19 @@ class KinematicModel:
             self._frame_ids[name] = fid
         return fid
 
-    def update(self, q: np.ndarray) -> None:
-        """Recompute kinematics, frame placements, CoM and its Jacobian at ``q``."""
+    def update(self, q: np.ndarray, com: bool = True) -> None:
+        """Recompute kinematics, frame placements, CoM and its Jacobian at ``q``.
+
+        ``com=False`` skips the CoM and its Jacobian (left stale) for configurations
+        with no CoM task or constraint (the loco-manipulation WBC).
+        """
         self.q = q
         pin.computeJointJacobians(self.model, self.data, q)
         pin.updateFramePlacements(self.model, self.data)
-        # jacobianCenterOfMass re-runs a kinematic pass; cheaper than centerOfMass + separate J.
-        self.J_com = pin.jacobianCenterOfMass(self.model, self.data, q, False)
-        self.com = self.data.com[0]
+        if com:
+            # jacobianCenterOfMass re-runs a kinematic pass; cheaper than centerOfMass + separate J.
+            self.J_com = pin.jacobianCenterOfMass(self.model, self.data, q, False)
+            self.com = self.data.com[0]
         self._jac_cache.clear()
 
     def placement(self, fid: int) -> pin.SE3:

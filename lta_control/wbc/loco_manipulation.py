@@ -78,7 +78,7 @@ class LocoManipulationWbc:
     ) -> np.ndarray:
         """q̇ (nv,) at configuration ``q`` (pinocchio order); zero when the QP fails
         (counted in :attr:`failures`: the set-points then hold)."""
-        self.kin.update(q)
+        self.kin.update(q, com=False)  # no CoM task or constraint here (§6.2.2)
         self.leg_task.q_ref = q_ref_legs
         self.leg_task.dq = dq_legs
         self.ee_task.set_target(p_ref, R_cmd)
