@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         "curves": [_curve_summary(c) for c in a.curve],
         "evaluations": [json.loads(e.read_text()) for e in a.eval],
         "code_commit": commit,
-        "machine": f"{platform.machine()} {platform.processor() or ''} 1 of 2 shared CPU cores, no GPU".strip(),
+        "machine": f"{platform.machine()}, 1 of 2 shared CPU cores, no GPU",
         "note": a.note,
     }
     a.card.write_text(json.dumps(card, indent=1))
