@@ -43,7 +43,9 @@ def main(argv: list[str] | None = None) -> int:
     for r in runs:
         path, _, tag = r.partition(":")
         name, y = _scalar(Path(path), tag or None)
-        print(f"{path} {name}: n={len(y)} first={y[0]:.4g} last={y[-1]:.4g} min={y.min():.4g} max={y.max():.4g}")
+        print(
+            f"{path} {name}: n={len(y)} first={y[0]:.4g} last={y[-1]:.4g} min={y.min():.4g} max={y.max():.4g}"
+        )
         panels.append(_panel(y))
     iio.imwrite(out, np.concatenate(panels, axis=0))
     return 0

@@ -43,8 +43,13 @@ class MlpPolicy:
 
     def __post_init__(self) -> None:
         self.obs_std = np.maximum(self.obs_std, 1e-6)
-        self._h = [np.empty(W.shape[0]) for W in self.weights]
-        self._x = np.empty(self.obs_dim)
+        # The tick runs in float32 (the file's precision): half the memory traffic of the
+        # 512x93 and 256x512 products (measured: ~2x faster per forward at batch 1).
+        self._W32 = [np.ascontiguousarray(W, dtype=np.float32) for W in self.weights]
+        self._b32 = [np.asarray(b, dtype=np.float32) for b in self.biases]
+        self._h = [np.empty(W.shape[0], dtype=np.float32) for W in self.weights]
+        self._x = np.empty(self.obs_dim, dtype=np.float32)
+        self._out = np.empty(self.act_dim)
 
     @property
     def obs_dim(self) -> int:
@@ -57,18 +62,16 @@ class MlpPolicy:
     def act(self, obs: np.ndarray) -> np.ndarray:
         """a_LM for one observation (obs_dim,); the returned array is reused next call."""
         x = self._x
-        np.subtract(obs, self.obs_mean, out=x)
-        x /= self.obs_std
-        np.clip(x, -self.obs_clip, self.obs_clip, out=x)
-        last = len(self.weights) - 1
-        for i, (W, b, h) in enumerate(zip(self.weights, self.biases, self._h, strict=True)):
+        x[:] = np.clip((obs - self.obs_mean) / self.obs_std, -self.obs_clip, self.obs_clip)
+        last = len(self._W32) - 1
+        for i, (W, b, h) in enumerate(zip(self._W32, self._b32, self._h, strict=True)):
             np.matmul(W, x, out=h)
             h += b
             if i < last:
                 np.maximum(h, LEAKY_SLOPE * h, out=h)  # LeakyReLU
             x = h
-        out = self._h[-1]
-        out *= self.act_scale
+        out = self._out
+        np.multiply(self._h[-1], self.act_scale, out=out)
         out += self.act_offset
         return out
 
