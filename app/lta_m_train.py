@@ -143,7 +143,7 @@ def add_parser(sub) -> None:
     p.add_argument("--envs", type=int, default=16)
     p.add_argument("--steps", type=int, default=400, help="steps per env per iteration (Table 5.2: 400)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", type=Path, default=Path("runs/lta_m"))
+    p.add_argument("--out", type=Path, default=Path("out/runs/lta_m"))
     p.add_argument("--resume", action="store_true")
     p.add_argument("--bc-data", type=Path, nargs="*", help="imitation data .npz (app.lta_m_imitation)")
     p.set_defaults(func=cmd_train)
