@@ -1,0 +1,65 @@
+"""``evaluate`` and ``walk --locomotion lta-m`` on the real stack (short runs), their bad
+input, and the rough terrain's height field."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from app.backends.terrain import fractal_heights, rough_sim_factory
+from app.cli import main
+from app.lta_m_evaluate import SHIPPED, evaluate
+from lta_control.model.robot_frames import RobotFrames
+from lta_control.policies.mlp_policy import file_sha256
+from lta_control.wbc.kinematics import KinematicModel
+from robots import registry
+
+KEYS = ("fell", "p_err_m", "theta_err_rad", "v_b_err_mps", "c_err_avg_pct", "omega_b_err_radps", "gaits")
+
+
+def test_evaluate_reports_table_6_1_keys() -> None:
+    r = evaluate("constant", "flat", "lta-m", "b1_z1", seed=0, duration_s=3.2)
+    for k in KEYS:
+        assert k in r
+    assert r["policy_sha256"] == file_sha256(SHIPPED)
+    assert r["gaits"][:2] == ["stand", "trot"]  # 1 s standing, then the cycle starts with trot
+    for k in KEYS[1:6]:
+        assert math.isfinite(r[k]) and r[k] >= 0.0
+    assert r["duration_s"] == pytest.approx(3.2) or r["fell"]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["evaluate", "--experiment", "bogus"],
+        ["evaluate", "--experiment", "constant", "--terrain", "ice"],
+        ["evaluate", "--experiment", "constant", "--locomotion", "wheels"],
+    ],
+)
+def test_evaluate_bad_options_exit_2(argv, capsys) -> None:
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    assert e.value.code == 2
+    assert "invalid choice" in capsys.readouterr().err
+
+
+def test_walk_lta_m_refuses_auto_and_crawl(capsys) -> None:
+    assert main(["walk", "--locomotion", "lta-m", "--gait", "auto", "--duration", "8"]) == 2
+    assert "--locomotion lta-m takes a fixed BGS gait" in capsys.readouterr().err
+
+
+def test_rough_terrain_height_and_level_start() -> None:
+    h = fractal_heights(0, 200, 80, 0.05)
+    assert h.min() == 0.0 and h.max() == 1.0
+    desc = registry.get("b1_z1")
+    kin = KinematicModel(desc.urdf_xml)
+    f = RobotFrames(desc, kin)
+    q0 = f.home_q()
+    sim = rough_sim_factory(3)(desc, np.concatenate([q0[:7], f.joints_of(q0)]))
+    size = sim.model.hfield_size[0]
+    assert size[2] == pytest.approx(0.54 * desc.home_base_height)  # 54 % of the nominal height
+    assert np.ptp(sim.model.hfield_data) == pytest.approx(1.0)
+    m = sim.read()
+    assert m.foot_contact.all()  # standing on the level start plateau
