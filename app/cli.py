@@ -10,6 +10,8 @@ Subcommands (one module each in :mod:`app.commands`):
     calibrate         record an operator's open hands and fists, write a calibration TOML
     mocap-serve       stream a BVH file like the Axis software (TCP server / UDP sender)
     robot-sim         the MuJoCo robot as its own process behind Zenoh (what --backend zenoh drives)
+    train             train π_LM (behaviour cloning warm start + PPO with rsl_rl)
+    evaluate          run a thesis Table 6.1 experiment (LTA-M) and report its errors
 """
 
 from __future__ import annotations
@@ -17,11 +19,22 @@ from __future__ import annotations
 import argparse
 import sys
 
-from app.commands import calibrate, mocap_serve, replay, robot_sim, robots, serve, walk
+from app.commands import calibrate, evaluate, mocap_serve, replay, robot_sim, robots, serve, train, walk
 from app.dataset import commands as dataset_commands
 
 #: Subcommand modules (``NAME`` or ``NAMES``, ``add_parser(sub)``, ``run(args)``), in ``--help`` order.
-COMMANDS = (replay, walk, calibrate, mocap_serve, robot_sim, robots, serve, dataset_commands)
+COMMANDS = (
+    replay,
+    walk,
+    train,
+    evaluate,
+    calibrate,
+    mocap_serve,
+    robot_sim,
+    robots,
+    serve,
+    dataset_commands,
+)
 
 
 def main(argv: list[str] | None = None) -> int:

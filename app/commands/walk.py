@@ -37,6 +37,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="what the controller sees: the state estimator (default) or the simulator's state",
     )
     p.add_argument("--report", type=Path, help="write the report JSON here")
+    p.add_argument(
+        "--locomotion",
+        default="kinematic",
+        choices=("kinematic", "lta-m"),
+        help="legs: the model-based kinematic walker (default: measures better, see notes) or π_LM",
+    )
     add_rerun(p)
     add_link_flags(p)
 
@@ -62,7 +68,12 @@ def run(args: argparse.Namespace) -> int:
     )
     try:
         check(cfg)
-        report = run_walk(cfg, parse(args.profile, args.duration))
+        if args.locomotion == "lta-m":
+            from app.lta_m_walk import run_lta_m_walk
+
+            report = run_lta_m_walk(cfg, parse(args.profile, args.duration))
+        else:
+            report = run_walk(cfg, parse(args.profile, args.duration))
     except (ProfileError, WalkError, KeyError, LtaError) as exc:
         print(f"lta-console walk: {exc}", file=sys.stderr)
         return 2

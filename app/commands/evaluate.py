@@ -1,0 +1,30 @@
+"""``lta-console evaluate``: a thesis Table 6.1 experiment (LTA-M) and its errors (:mod:`app.lta_m_evaluate`).
+
+The heavy imports (torch, rsl_rl, the rollout) wait until the command runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from robots import registry
+
+NAME = "evaluate"
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("evaluate", help="run a thesis Table 6.1 experiment (LTA-M) and report its errors")
+    p.add_argument("--experiment", required=True, choices=("constant", "sinusoidal"))
+    p.add_argument("--terrain", default="flat", choices=("flat", "rough"))
+    p.add_argument("--locomotion", default="lta-m", choices=("lta-m", "kinematic"))
+    p.add_argument("--robot", default=registry.DEFAULT)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--policy", type=Path, help="policy .npz (default: the shipped one)")
+    p.add_argument("--report", type=Path)
+
+
+def run(args: argparse.Namespace) -> int:
+    from app.lta_m_evaluate import cmd_evaluate
+
+    return cmd_evaluate(args)

@@ -1,0 +1,30 @@
+"""``lta-console train``: train π_LM (behaviour cloning warm start + PPO with rsl_rl, :mod:`app.lta_m_train`).
+
+The heavy imports (torch, rsl_rl, the rollout) wait until the command runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+NAME = "train"
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("train", help="train π_LM (behaviour cloning warm start + PPO with rsl_rl)")
+    p.add_argument("--policy", default="lta-m")
+    p.add_argument("--init", default="bc", help="bc | scratch | PATH to a policy .npz")
+    p.add_argument("--iterations", type=int, default=10)
+    p.add_argument("--envs", type=int, default=16)
+    p.add_argument("--steps", type=int, default=400, help="steps per env per iteration (Table 5.2: 400)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, default=Path("out/runs/lta_m"))
+    p.add_argument("--resume", action="store_true")
+    p.add_argument("--bc-data", type=Path, nargs="*", help="imitation data .npz (app.lta_m_imitation)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from app.lta_m_train import cmd_train
+
+    return cmd_train(args)
