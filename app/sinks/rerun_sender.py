@@ -20,6 +20,7 @@ import rerun as rr
 
 from app.backends.base import SceneDescription
 from app.sinks import rerun_scene as scene
+from app.sinks.column_buffer import Layout, unpack
 from app.sinks.helper_process import leave_the_loop_alone
 from app.sinks.rerun_target import RerunConfig, RerunTarget
 
@@ -140,8 +141,9 @@ class RerunSender:
         self.rec.disconnect()
 
 
-def serve(conn, targets, cfg, sc: SceneDescription, extra_groups) -> None:
-    """The sender process: ("rows", cols, n, events) batches, then ("close",)."""
+def serve(conn, targets, cfg, sc: SceneDescription, extra_groups, layout: Layout, width: int) -> None:
+    """The sender process: ("rows", n, events) headers, each followed by its n rows as raw
+    bytes (:mod:`app.sinks.column_buffer`'s ``layout``, ``width`` values a row), then ("close",)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)  # closed by the parent, or at the pipe's end
     leave_the_loop_alone()
@@ -158,7 +160,11 @@ def serve(conn, targets, cfg, sc: SceneDescription, extra_groups) -> None:
             except (EOFError, OSError):
                 break
             if msg[0] == "rows":
-                sender.send(msg[1], msg[2], msg[3])
+                try:
+                    data = conn.recv_bytes()
+                except (EOFError, OSError):
+                    break
+                sender.send(unpack(data, layout, width), msg[1], msg[2])
             else:
                 break
     finally:

@@ -99,7 +99,7 @@ class RerunSink:
         self._conn, child = ctx.Pipe(duplex=True)
         self._proc = ctx.Process(
             target=rerun_sender.serve,
-            args=(child, tuple(targets), cfg, sc, self.extra_groups),
+            args=(child, tuple(targets), cfg, sc, self.extra_groups, self.buf.layout, self.buf.width),
             name="lta-rerun",
             daemon=False,  # it must outlive a crash of ours long enough to write the footer
         )
@@ -179,13 +179,16 @@ class RerunSink:
             self._forward()
 
     def _forward(self) -> None:
-        cols, n = self.buf.take()
+        rows, n = self.buf.take_packed()
         events = []
         while self._events:
             events.append(self._events.popleft())
         if n or events:
             try:
-                self._conn.send(("rows", {k: v[:n] for k, v in cols.items()}, n, events))
+                # A small header, then the rows as raw bytes: pickling the columns here held
+                # the GIL against the loop (work p99 +28 % with Rerun on, bench/record_overhead.py).
+                self._conn.send(("rows", n, events))
+                self._conn.send_bytes(rows)
             except (BrokenPipeError, OSError):
                 self.dropped_batches += 1
 
