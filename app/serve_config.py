@@ -66,6 +66,14 @@ class ServeConfig:
     max_ticks: int | None = None
     #: ``--rerun`` values (app.sinks.rerun_target): telemetry from the loop's process.
     rerun: tuple[str, ...] = ()
+    #: ``--dataset DIR``: the console's record panel (and the operator's record gesture)
+    #: appends episodes to the LeRobot v3.0 dataset there; None: recording off.
+    dataset: str | None = None
+    #: ``--task TEXT``: the task text of console-recorded episodes (editable in the console).
+    dataset_task: str = "teleoperation"
+    #: Cameras of console-recorded episodes and their image size (width, height), px (even).
+    dataset_cameras: tuple[str, ...] = ("front", "wrist")
+    dataset_image: tuple[int, int] = (256, 192)
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
     #: How to reach a remote robot (``--backend zenoh``: ``--connect``, ``--zenoh-config``, ...).
     link: BackendOptions = field(default_factory=BackendOptions)

@@ -74,6 +74,11 @@ class ServeInput:
         self.replay_speed = 1.0
         self.replay_t = 0.0
         self.error: str | None = None  # the last clip that failed to load (file:line: reason)
+        #: A second consumer of the live stream's channel rows (a console-recorded episode's
+        #: BVH, ``app.dataset.episode_mocap.LiveTrack.add``), beside a calibration's.
+        self.row_tap = None
+        if live is not None:
+            live.row_sink = self._live_row
 
     @classmethod
     def open(
@@ -160,11 +165,18 @@ class ServeInput:
         """Begin the console's timed open / fist prompts on the live stream or the clip."""
         if self.live is not None:
             self.session = CalibrationSession(self.live.template, f"live {self.live.status().address}")
-            self.live.row_sink = self.session.add
         elif self.replay is not None:
             self.session = CalibrationSession(self.replay.clip, f"replay {self.clip_path}")
         else:
             self.error = "calibrate: the virtual hands need no calibration (start with a suit or a clip)"
+
+    def _live_row(self, row, frame) -> None:
+        """The live stream's channel rows (its thread): to a calibration, and to the tap."""
+        session, tap = self.session, self.row_tap
+        if session is not None and self.live is not None:
+            session.add(row, frame)
+        if tap is not None:
+            tap(row, frame)
 
     def _calibration_step(self) -> None:
         s = self.session
@@ -176,8 +188,6 @@ class ServeInput:
         if not s.finished:
             return
         self.session = None
-        if self.live is not None:
-            self.live.row_sink = None
         try:
             cal = s.result()
         except CalibrationError as exc:

@@ -62,6 +62,7 @@ class ControlService:
             self.backend = open_backend(cfg.backend, self.desc, q0_pin, cfg.link)
         except (UnknownBackendError, LtaError) as exc:
             raise ServiceError(str(exc)) from exc
+        self.recorder = self._open_recorder()
         self._commands: queue.SimpleQueue = queue.SimpleQueue()
         self._last_frame: OperatorFrame | None = None
         self._thread: threading.Thread | None = None
@@ -155,6 +156,11 @@ class ControlService:
             elif kind == "tune":
                 name, v = value  # type: ignore[misc]
                 self._tune(str(name), float(v))
+            elif kind == "record":
+                if self.recorder is None:
+                    self.error = "record: start serve with --dataset DIR to record episodes"
+                else:
+                    self.recorder.command(value)
             elif kind == "mu":
                 # Takes effect on the next strategy entry (eq 3.14 anchors with μ).
                 self.ctl.config.mu_position = float(value)  # type: ignore[arg-type]
@@ -245,6 +251,12 @@ class ControlService:
             self._hold = None
             return self._hold_command(state)
 
+    @property
+    def last_tick(self):
+        """The teleop controller's record of this tick (the loop's ``TickRecord.info``, read
+        by the sinks); None while the e-stop holds (the controller did not run)."""
+        return None if self.estop else self.ctl.last_tick
+
     def on_tick(self, rec: TickRecord) -> bool:
         """Snapshot sink: a snapshot (~0.2 ms with its pickling) waits for a tick that left
         at least half the period free, or four publish periods at most."""
@@ -255,6 +267,22 @@ class ControlService:
             self._publish(rec.after)
             self._published_tick = self.clock.ticks
         return False
+
+    def _open_recorder(self):
+        """The console's dataset recorder for ``cfg.dataset`` (None without one)."""
+        if self.cfg.dataset is None:
+            return None
+        if not isinstance(self.backend, SimulatedBackend):
+            raise ServiceError(
+                f"--dataset: recording needs a simulated backend (cameras), not {self.cfg.backend!r}"
+            )
+        from app.dataset.console_recorder import open_recorder
+        from app.dataset.layout import DatasetError
+
+        try:
+            return open_recorder(self.cfg, self.backend, self.desc, self.input, print)
+        except (DatasetError, TypeError, ValueError) as exc:
+            raise ServiceError(f"--dataset: {exc}") from exc
 
     def _open_telemetry(self):
         """The Rerun sink for ``cfg.rerun`` (None without targets)."""
@@ -282,7 +310,8 @@ class ControlService:
         if not isinstance(self.backend, SimulatedBackend):  # a remote robot: hold on a stale link
             controller = self.guard = LinkGuard(self, self.backend, self.cfg.link.stale_s)  # type: ignore[arg-type,assignment]
         telemetry = self._open_telemetry()
-        sinks = (self, *self.extra_sinks, *(() if telemetry is None else (telemetry,)))
+        rec = () if self.recorder is None else (self.recorder,)
+        sinks = (self, *self.extra_sinks, *rec, *(() if telemetry is None else (telemetry,)))
         loop = ControlLoop(self.backend, controller, self._source, self.clock, sinks)
         try:
             loop.run()
@@ -290,6 +319,8 @@ class ControlService:
         finally:
             if telemetry is not None:
                 telemetry.close()
+            if self.recorder is not None:
+                self.recorder.close()
             self.backend.close()
 
     def _publish(self, m_state: MeasuredState) -> None:
@@ -364,6 +395,7 @@ class ControlService:
             live=None if live is None else asdict(live),
             loop_replay=inp.loop_replay,
             hands=self._hands(),
+            recording=None if self.recorder is None else self.recorder.status(),
         )
         if self.on_publish is not None:
             self.on_publish(self._snapshot)

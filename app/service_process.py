@@ -34,6 +34,7 @@ class SceneInfo:
     robot: str
     scheduling: str
     tunables: dict  # initial values of service.TUNABLE
+    dataset_task: str = "teleoperation"  # the record panel's initial task text
 
 
 def _realtime_priority() -> str:
@@ -102,6 +103,7 @@ def _serve(cfg: ServeConfig, commands: mp.Queue, snapshots, ready, split, filled
                 svc.desc.name,
                 scheduling,
                 {k: getattr(svc.ctl.config, k) for k in TUNABLE},
+                cfg.dataset_task,
             ),
         )
     )

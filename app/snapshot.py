@@ -50,6 +50,8 @@ class Snapshot:
     #: Live flexion per hand (0 open .. 1 closed), the decoder's thresholds, the active
     #: calibration and a calibration prompt (ControlService._hands).
     hands: dict | None = None
+    #: The console's dataset recorder (ConsoleRecorder.status); None without ``--dataset``.
+    recording: dict | None = None
 
     def to_json(self) -> dict:
         """JSON-friendly summary (no geometry)."""
@@ -86,4 +88,5 @@ class Snapshot:
             "live": self.live,
             "loop_replay": self.loop_replay,
             "hands": self.hands,
+            "recording": self.recording,
         }

@@ -21,6 +21,7 @@ from app.snapshot import Snapshot
 from lta_control.teleop.hand_code import STRATEGY_CODES
 from mocap_adapters.virtual_hands import RIGHT_HOME
 from operator_ui.hand_panel import HandPanel
+from operator_ui.record_panel import RecordPanel
 from operator_ui.robot_scene import RobotScene
 
 # Scene legend: red ball = CoM projection, blue square = CoP, yellow = support polygon,
@@ -212,6 +213,7 @@ class Console:
                 "no live source: start with `--mocap axis:HOST:PORT` (Axis Neuron/Studio BVH broadcast)"
             )
         self.hand_panel = HandPanel(gui, svc.submit, self._guard)
+        self.record_panel = RecordPanel(gui, svc.submit, self._guard, svc.scene.dataset_task)
         with gui.add_folder("Status"):
             self.status_md = gui.add_markdown("starting")
             gui.add_markdown(
@@ -358,8 +360,9 @@ class Console:
                 f"frames {lv['frames']}, invalid {lv['invalid_frames']}, reconnects {lv['reconnects']}, "
                 f"last frame {age} ago" + (f"  \n{lv['last_error']}" if lv["last_error"] else "")
             )
-        if self.ui_updates % 3 == 0:  # flexion bars at 10 Hz
+        if self.ui_updates % 3 == 0:  # flexion bars and the recorder at 10 Hz
             self.hand_panel.draw(snap.hands)
+            self.record_panel.draw(snap.recording)
         if self.ui_updates % 6 == 0:  # plots at 5 Hz, last 20 s
             self._plot_t = np.append(self._plot_t, snap.t)[-100:]
             for k in self._plot:

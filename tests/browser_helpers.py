@@ -34,7 +34,8 @@ def page_has(d: webdriver.Chrome, text: str) -> bool:
 
 
 def click(d: webdriver.Chrome, text: str) -> None:
-    """Click the visible button whose label contains ``text``, from the page.
+    """Click the visible, enabled button whose label contains ``text``, from the page
+    (waiting for one: a button the server has just enabled takes a moment to arrive).
 
     ``HTMLElement.click()`` dispatches a real click event that the console's React
     handlers receive; Selenium's emulated mouse does the same but waits on rendered frames.
@@ -42,7 +43,7 @@ def click(d: webdriver.Chrome, text: str) -> None:
     wait_until(
         lambda: d.execute_script(
             "const b = [...document.querySelectorAll('button')]"
-            ".find(b => b.textContent.includes(arguments[0]) && b.offsetParent !== null);"
+            ".find(b => b.textContent.includes(arguments[0]) && b.offsetParent !== null && !b.disabled);"
             "if (!b) return false; b.click(); return true;",
             text,
         ),

@@ -45,6 +45,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument(
         "--token", default=None, help="browsers must enter it to command (generated for remote hosts)"
     )
+    s.add_argument(
+        "--dataset",
+        default=None,
+        help="LeRobot v3.0 dataset DIR for episodes recorded from the console (record panel, "
+        "or both hands 'OK' 11000 held 1 s to start / keep, 'three' 10001 to discard)",
+    )
+    s.add_argument("--task", dest="dataset_task", default=None, help="task text of recorded episodes")
     add_rerun(s)
 
 
@@ -88,7 +95,7 @@ def load_serve_config(args: argparse.Namespace):
     if args.rerun:
         cfg.rerun = tuple(args.rerun)
     names = ("robot", "backend", "mocap", "mocap_template", "calibration", "host", "port", "status_port")
-    for name in (*names, "duration_s"):
+    for name in (*names, "duration_s", "dataset", "dataset_task"):
         v = getattr(args, name)
         if v is not None:
             setattr(cfg, name, v)

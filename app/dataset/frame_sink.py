@@ -58,7 +58,10 @@ class DatasetSink:
         self.fps = writer.fps
         self._ee = backend.scene().body_names.index(ee_body)
         self._pending = -1  # the frame whose action the next tick gives
-        self._next_t = 0.0  # the next frame's time, s
+        self._next_t = 0.0  # the next frame's time, s (episode time)
+        #: Loop time (s) of frame 0: 0 for an episode that starts with its simulation
+        #: (``record``), the capture time of frame 0 in a running loop (``serve``).
+        self.t0 = 0.0
 
     def capture(self, state: MeasuredState) -> None:
         """Observe frame ``ep.n`` now (the backend's current state is ``state``)."""
@@ -107,11 +110,17 @@ class DatasetSink:
             hands[:] = 0.0
         self._pending = -1
 
+    def complete(self, rec: TickRecord) -> None:
+        """The episode ends with this tick: the last frame gets its action, nothing new is
+        observed."""
+        if self._pending >= 0:
+            self._act(rec)
+
     def on_tick(self, rec: TickRecord) -> bool:
         if self._pending >= 0:
             self._act(rec)
         if self.ep.n >= self.ep.capacity:
             return self._pending < 0  # full: end once the last frame has its action
-        if rec.t + self.dt >= self._next_t - 1e-9:
+        if rec.t - self.t0 + self.dt >= self._next_t - 1e-9:
             self.capture(rec.after)
         return False

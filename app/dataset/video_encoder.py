@@ -61,7 +61,6 @@ def _encode(conn, fps: int, width: int, height: int, spec, parent: int) -> None:
     if os.getppid() != parent:  # died before the line above took effect
         return
 
-    os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported in this process
     # Software OpenGL (llvmpipe) renders on every core by default: one thread, and a lower
     # priority, leave the CPUs to the control loop.
     os.environ.setdefault("LP_NUM_THREADS", "1")
@@ -127,7 +126,17 @@ class VideoEncoder:
         self._proc = ctx.Process(
             target=_encode, args=(child, fps, width, height, spec, os.getpid()), name="lta-video", daemon=True
         )
-        self._proc.start()
+        # The child imports mujoco while unpickling ``spec``, before its first line runs: the
+        # GL platform must be in the environment it is spawned with. Without a display,
+        # EGL (a GPU's, or Mesa's llvmpipe); a MUJOCO_GL already set is kept.
+        gl = os.environ.get("MUJOCO_GL")
+        if gl is None and not os.environ.get("DISPLAY"):
+            os.environ["MUJOCO_GL"] = "egl"
+        try:
+            self._proc.start()
+        finally:
+            if gl is None:
+                os.environ.pop("MUJOCO_GL", None)
         child.close()
         self._q: queue.SimpleQueue = queue.SimpleQueue()
         self._feeder = threading.Thread(target=self._feed, name="video-feeder", daemon=True)

@@ -19,10 +19,16 @@ from browser_helpers import click, new_browser, page_has, upload
 from selenium import webdriver
 from serve_helpers import STARTED, Served, wait_until
 
+from app.dataset.check import check_dataset
+
 
 @pytest.fixture(scope="module")
-def served() -> Iterator[Served]:
-    s = Served()
+def served(tmp_path_factory) -> Iterator[Served]:
+    tmp = tmp_path_factory.mktemp("console")
+    config = tmp / "serve.toml"
+    config.write_text("dataset_image = [64, 48]\n")  # small images: the encoder keeps up on 2 cores
+    s = Served("--dataset", str(tmp / "ds"), "--task", "wave", "--config", str(config))
+    s.dataset = tmp / "ds"
     STARTED.remove(s)  # module-scoped: closed here, not after the first test
     yield s
     s.close()
@@ -111,3 +117,14 @@ def test_uploaded_broken_bvh_is_reported_with_file_and_line(served, browser):
     assert "broken_upload.bvh:4" in err, err
     wait_until(lambda: page_has(browser, "broken_upload.bvh:4"), "the error on the page")
     assert served.state()["replay_t"] is None  # still on the virtual hands
+
+
+def test_record_panel_start_and_keep_record_one_episode(served, browser):
+    wait_until(lambda: page_has(browser, "Start episode"), "the record panel")
+    click(browser, "Start episode")
+    wait_until(lambda: served.state()["recording"]["frames"] >= 15, "15 recorded frames")
+    assert served.state()["recording"]["task"] == "wave"
+    click(browser, "Stop and keep")
+    wait_until(lambda: served.state()["recording"]["saved"] == 1, "the episode to be saved")
+    wait_until(lambda: page_has(browser, "episode 0 saved"), "the panel to show the save")
+    assert check_dataset(served.dataset)["episodes"] == 1
