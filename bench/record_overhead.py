@@ -3,11 +3,13 @@ episode (two cameras at 30 fps, rendered and encoded in the encoder process) and
 telemetry (saved to an .rrd) on, against the same loop with both off, interleaved.
 
     python bench/record_overhead.py [--ticks 5000] [--runs 3] [--realtime] [--no-cameras]
-        [--json out/bench_record_overhead.json]
+        [--only rerun|dataset] [--json out/bench_record_overhead.json]
 
 Runs :class:`app.service.ControlService` in this process (the serve loop: ``PacedClock``,
 2 ms period) on the shipped sample clip for ``--ticks`` ticks per run. ``--realtime`` uses
-the real-time loop (SCHED_FIFO, spinning: needs the privilege, and takes a whole CPU);
+the real-time loop with ``serve``'s scheduling (``app.service_process``: SCHED_FIFO, the
+loop pinned to the last CPU with the idle filler beside it, the helper processes — Rerun
+sender, encoder — on the other CPUs at nice +10; needs the privilege, takes a whole CPU);
 the default sleeps through each tick's slack, as the tests do, which misses more on a
 busy host. Reports per case the median over runs of: tick work median / p99 (µs, 10 µs
 bins), missed deadlines, skipped periods; and the p99 ratio on / off.
@@ -28,25 +30,35 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from serve_proc import write_json
 
+from app import idle_filler
 from app.backends.mujoco_sim import MujocoSim
 from app.dataset.frame_sink import DatasetSink
 from app.dataset.writer import DatasetWriter
 from app.service import ControlService, ServeConfig
+from app.service_process import _loop_cpus, _realtime_priority
 
 REPO = Path(__file__).resolve().parents[1]
 CLIP = REPO / "recordings" / "sample_all_strategies.bvh"
 CAMERAS, W, H, FPS = ("front", "wrist"), 256, 192, 30
 
 
-def run_once(on: bool, ticks: int, realtime: bool, tmp: Path, k: int, cameras: tuple[str, ...]) -> dict:
+def run_once(
+    on: bool,
+    ticks: int,
+    realtime: bool,
+    tmp: Path,
+    k: int,
+    cameras: tuple[str, ...],
+    parts=("rerun", "dataset"),
+) -> dict:
     cfg = ServeConfig(
         mocap=f"replay:{CLIP}", max_ticks=ticks, realtime=realtime, pin_cpus=False, idle_filler=False
     )
-    if on:
+    if on and "rerun" in parts:
         cfg.rerun = (f"save={tmp / f'run{k}.rrd'}",)
     svc = ControlService(cfg)
     writer = None
-    if on:
+    if on and "dataset" in parts:
         desc = svc.desc
         writer = DatasetWriter(
             tmp / f"ds{k}", desc.name, FPS, [j.name for j in desc.joints], cameras, W, H,
@@ -68,7 +80,7 @@ def run_once(on: bool, ticks: int, realtime: bool, tmp: Path, k: int, cameras: t
         "skipped_periods": svc.skipped_periods,
         "ticks": svc.ticks,
     }
-    if on:
+    if writer is not None:
         out["frames"] = summary["frames"]
     return out
 
@@ -79,22 +91,40 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--realtime", action="store_true")
     ap.add_argument("--no-cameras", dest="cameras", action="store_false")
+    ap.add_argument(
+        "--only", choices=("rerun", "dataset"), default=None, help="turn on only this part (default: both)"
+    )
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
+    scheduling, filler = "sleeps through the slack", None
+    if args.realtime:  # as serve's control process does (app.service_process._serve)
+        split = _loop_cpus()
+        if split is not None:
+            filler = idle_filler.start(min(split[0]))
+        scheduling = _realtime_priority()
+        if split is not None:
+            os.sched_setaffinity(0, split[0])
+            scheduling += f", CPU {min(split[0])}" + (", idle filler" if filler is not None else "")
+    print("scheduling:", scheduling, flush=True)
     runs: dict[str, list[dict]] = {"off": [], "on": []}
     cameras = CAMERAS if args.cameras else ()
     with tempfile.TemporaryDirectory() as d:
         for k in range(args.runs):
             for case in ("off", "on"):
-                r = run_once(case == "on", args.ticks, args.realtime, Path(d), k, cameras)
+                parts = ("rerun", "dataset") if args.only is None else (args.only,)
+                r = run_once(case == "on", args.ticks, args.realtime, Path(d), k, cameras, parts)
                 runs[case].append(r)
                 print(case, r, flush=True)
+    if filler is not None:
+        filler.stop()
     med = {c: {m: statistics.median(r[m] for r in rs) for m in rs[0]} for c, rs in runs.items()}
     result = {
         "ticks_per_run": args.ticks,
         "runs": args.runs,
         "realtime": args.realtime,
+        "scheduling": scheduling,
         "cameras": list(cameras),
+        "parts": ["rerun", "dataset"] if args.only is None else [args.only],
         "camera_px": [W, H],
         "fps": FPS,
         "median": med,

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from app.dataset.layout import DatasetError, commit, partial_path
-from app.sinks.helper_process import leave_the_loop_alone
+from app.sinks.helper_process import leave_the_loop_alone, spawning_off_the_loop
 
 CODEC, PIX_FMT = "libx264", "yuv420p"
 #: Encoder options: a key frame every 2 frames (LeRobot's ``g=2``: a seek decodes at most
@@ -133,7 +133,8 @@ class VideoEncoder:
         if gl is None and not os.environ.get("DISPLAY"):
             os.environ["MUJOCO_GL"] = "egl"
         try:
-            self._proc.start()
+            with spawning_off_the_loop():
+                self._proc.start()
         finally:
             if gl is None:
                 os.environ.pop("MUJOCO_GL", None)

@@ -32,6 +32,7 @@ from app.backends.base import Backend
 from app.loop.runner import TickRecord
 from app.sinks import rerun_sender
 from app.sinks.column_buffer import ColumnBuffer
+from app.sinks.helper_process import spawning_off_the_loop
 from app.sinks.rerun_target import RerunConfig, RerunTarget, RerunTargetError
 
 __all__ = ["RerunConfig", "RerunSink"]
@@ -103,7 +104,8 @@ class RerunSink:
             name="lta-rerun",
             daemon=False,  # it must outlive a crash of ours long enough to write the footer
         )
-        self._proc.start()
+        with spawning_off_the_loop():
+            self._proc.start()
         child.close()
         if not self._conn.poll(cfg.start_timeout_s):
             self._proc.kill()
