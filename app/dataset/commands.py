@@ -15,7 +15,11 @@ NAMES = ("record", "dataset")
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     r = sub.add_parser("record", help="record teleoperated episodes into a LeRobot v3.0 dataset, headless")
-    r.add_argument("--mocap", required=True, help="replay:FILE.bvh | virtual")
+    r.add_argument(
+        "--mocap",
+        required=True,
+        help="replay:FILE.bvh | virtual | axis:HOST:PORT | axis-udp:[HOST:]PORT (live, real time)",
+    )
     r.add_argument("--task", required=True, help="the task, in words (LeRobot's task text)")
     r.add_argument("--episodes", type=int, default=1, help="episodes to record")
     r.add_argument("--episode-time-s", dest="episode_time_s", type=float, required=True, help="seconds each")

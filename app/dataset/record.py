@@ -1,11 +1,16 @@
 """``lta-console record``: teleoperated episodes into a LeRobot v3.0 dataset, headless.
 
 Each episode starts the robot afresh at home (a new simulation and controller), runs the
-one control loop (``app.loop``) on the simulation clock for ``episode_time_s`` with the
-dataset sink beside it (and Rerun's, with ``--rerun``), and is committed before the next
-starts (``writer``). A replayed clip plays on across episodes (episode ``e`` starts at
-``e · episode_time_s`` of clip time, looping), so ``--resume`` continues where the last
-committed episode ended; its span of the clip is kept as ``mocap/episode-N.bvh``.
+one control loop (``app.loop``) for ``episode_time_s`` with the dataset sink beside it (and
+Rerun's, with ``--rerun``), and is committed before the next starts (``writer``).
+
+- A replayed clip runs on the simulation clock, as fast as the simulation goes, and plays on
+  across episodes (episode ``e`` starts at ``e · episode_time_s`` of clip time, looping), so
+  ``--resume`` continues where the last committed episode ended; its span of the clip is
+  kept as ``mocap/episode-N.bvh``.
+- A live suit (``axis:HOST:PORT``, ``axis-udp:``) runs in real time (``PacedClock``), after
+  the stream's first frame has arrived; the rows the stream delivered during the episode are
+  kept as its BVH (``episode_mocap.LiveTrack``). A progress bar shows the episode's time.
 """
 
 from __future__ import annotations
@@ -19,11 +24,12 @@ import numpy as np
 
 from app.backends.mujoco_sim import MujocoSim
 from app.calibration import apply_thresholds
+from app.dataset.episode_mocap import LiveTrack
 from app.dataset.frame_sink import DatasetSink
 from app.dataset.layout import DatasetError
 from app.dataset.mocap_segment import BvhText
 from app.dataset.writer import DatasetWriter
-from app.loop.clocks import SimClock
+from app.loop.clocks import PacedClock, SimClock
 from app.loop.runner import ControlLoop
 from app.serve_input import InputError, ServeInput
 from lta_control.teleop.config import TeleopConfig
@@ -53,6 +59,8 @@ class RecordConfig:
     height: int = 192
     rerun: tuple = ()
     calibration: Path | None = None  # an operator calibration TOML (lta-console calibrate)
+    #: Live input: how long to wait for the stream's first frame, s.
+    connect_timeout_s: float = 30.0
 
 
 def check(cfg: RecordConfig) -> None:
@@ -77,9 +85,10 @@ def run_record(cfg: RecordConfig, say: Callable[[str], None] = print) -> dict:
     except InputError as exc:
         raise DatasetError(str(exc)) from exc
     if inp.live is not None:
-        inp.close()
-        raise DatasetError("record: --mocap axis: is not supported headless here; use replay:FILE or virtual")
-    bvh = BvhText(inp.clip_path) if inp.clip_path is not None else None
+        _wait_for_stream(inp, cfg.connect_timeout_s)
+        bvh = BvhText(Path(inp.live.template.path))
+    else:
+        bvh = BvhText(inp.clip_path) if inp.clip_path is not None else None
     spec = MujocoSim.camera_spec_of(desc, cfg.cameras, cfg.width, cfg.height)
     joints = [j.name for j in desc.joints]
     writer = DatasetWriter(
@@ -137,17 +146,69 @@ def _episode(
     if telemetry is not None:
         telemetry.rebind(sim, k * n_ticks, k * n_ticks * dt)
         sinks.append(telemetry)
+    live = None
+    if inp.live is not None:  # real time; the stream's rows while it records are its BVH
+        assert bvh is not None
+        live = LiveTrack(bvh)
+        inp.row_tap = live.add
+        clock = PacedClock(dt, 0.00015, 0.94, spin=False, max_ticks=n_ticks)
+        sinks.append(ProgressBar(f"episode {ep.index}", n_ticks, dt))
+    else:
+        clock = SimClock(dt, n_ticks)
     try:
-        ControlLoop(sim, ctl, lambda t: inp.frame(t, dt), SimClock(dt, n_ticks), sinks).run()
+        ControlLoop(sim, ctl, lambda t: inp.frame(t, dt), clock, sinks).run()
     except BaseException:
         writer.discard_episode(ep)
         raise
+    finally:
+        inp.row_tap = None
     if ep.n < frames:
         writer.discard_episode(ep)
         raise DatasetError(f"episode {ep.index}: {ep.n} of {frames} frames recorded")
-    if bvh is not None:
+    if live is not None:
+        ep.mocap = live.bvh()
+    elif bvh is not None:
         ep.mocap = bvh.segment(t0, t0 + cfg.episode_time_s)
     return writer.end_episode(ep)
+
+
+def _wait_for_stream(inp: ServeInput, timeout_s: float) -> None:
+    """Block until the live stream has delivered a frame (else DatasetError naming it)."""
+    import time
+
+    assert inp.live is not None
+    deadline = time.monotonic() + timeout_s
+    while inp.live.newest() is None:
+        if time.monotonic() > deadline:
+            st = inp.live.status()
+            inp.close()
+            raise DatasetError(
+                f"record: no frame from the live stream {st.address} within {timeout_s:.0f} s"
+                + (f" ({st.last_error})" if st.last_error else "")
+            )
+        time.sleep(0.05)
+
+
+class ProgressBar:
+    """A loop sink that draws ``[#####.....] 3.2 / 10.0 s`` on stderr about twice a second
+    (one line per episode when stderr is not a terminal)."""
+
+    def __init__(self, label: str, ticks: int, dt: float, width: int = 30) -> None:
+        self.label, self.ticks, self.dt, self.width = label, ticks, dt, width
+        self.every = max(1, round(0.5 / dt))
+        self.tty = sys.stderr.isatty()
+
+    def on_tick(self, rec) -> bool:
+        done = rec.i + 1
+        if done % self.every and done != self.ticks:
+            return False
+        if self.tty or done == self.ticks:
+            k = round(self.width * done / self.ticks)
+            bar = "#" * k + "." * (self.width - k)
+            end = "\n" if done == self.ticks else ""
+            print(f"\r{self.label} [{bar}] {done * self.dt:.1f} / {self.ticks * self.dt:.1f} s", end=end,
+                  file=sys.stderr, flush=True)  # fmt: skip
+        return False
 
 
 def _home_sim(desc) -> MujocoSim:

@@ -162,3 +162,50 @@ def test_sigkill_mid_episode_keeps_earlier_episodes_and_resume_continues(tmp_pat
     assert (summary["episodes"], summary["removed"]) == (2, [])
     ep = pq.read_table(root / "meta/episodes/chunk-000/file-001.parquet").to_pylist()[0]
     assert (ep["episode_index"], ep["dataset_from_index"]) == (1, round(SECONDS * FPS))
+
+
+def test_a_live_stream_records_in_real_time_with_the_streamed_rows_beside_it(tmp_path) -> None:
+    """``record --mocap axis:`` against a stand-in for Axis Neuron's TCP broadcast (the
+    sample clip's rows, paced at its 50 Hz, through a real socket)."""
+    from axis_server import AxisServer
+
+    from mocap_adapters.bvh import load_bvh
+
+    server = AxisServer(CLIP, frames=400)
+    root = tmp_path / "live"
+    summary = run_record(
+        RecordConfig(
+            mocap=f"axis:127.0.0.1:{server.port}",
+            task="live reach",
+            episodes=1,
+            episode_time_s=1.0,
+            root=root,
+            fps=FPS,
+            width=W,
+            height=H,
+        ),
+        say=lambda s: None,
+    )
+    server.release.set()
+    assert summary["total"] == 1 and check_dataset(root)["episodes"] == 1
+    kept = load_bvh(root / "mocap" / "episode-000000.bvh")
+    clip = load_bvh(CLIP)
+    assert [j.name for j in kept.joints] == [j.name for j in clip.joints]
+    # the kept rows are the rows the stream sent, in order, with none missing
+    m = kept.values.shape[0]
+    assert m >= 1
+    first = int(np.flatnonzero(np.abs(clip.values - kept.values[0]).max(axis=1) < 1e-3)[0])
+    np.testing.assert_allclose(kept.values, clip.values[first : first + m], atol=1e-3)
+
+
+def test_a_live_stream_that_sends_nothing_is_named(tmp_path) -> None:
+    import socket
+
+    with socket.create_server(("127.0.0.1", 0)) as quiet:  # accepts, never sends
+        port = quiet.getsockname()[1]
+        cfg = RecordConfig(f"axis:127.0.0.1:{port}", "t", 1, 1.0, tmp_path / "ds", width=W, height=H)
+        cfg.connect_timeout_s = 1.0
+        with pytest.raises(
+            layout.DatasetError, match=f"no frame from the live stream 127.0.0.1:{port} within 1 s"
+        ):
+            run_record(cfg, say=lambda s: None)
