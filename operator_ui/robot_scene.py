@@ -1,7 +1,7 @@
 """The robot in the console's 3-D scene: one mesh per body, moved by the snapshots.
 
 Bodies are drawn from the URDF's visual meshes where they load (merged per body,
-decimated: ``robot_meshes``), else from the backend's primitives merged per body; the
+decimated: ``robots.body_meshes``), else from the backend's primitives merged per body; the
 browser then gets ~25 pose updates per redraw instead of one per primitive. Markers: the
 EE target, CoM, centre of pressure, support polygon and halted feet.
 """
@@ -14,7 +14,7 @@ import viser
 
 from app.backends.base import SceneDescription, ScenePrimitive
 from app.snapshot import Snapshot
-from operator_ui.robot_meshes import body_meshes
+from robots.body_meshes import body_meshes
 
 _NO_SHADOW = {"cast_shadow": False, "receive_shadow": False}
 
@@ -43,7 +43,7 @@ class RobotScene:
 
     def __init__(self, s: viser.SceneApi, robot: str, scene: SceneDescription) -> None:
         # One mesh per body, in the body frame: the URDF's visual meshes where they
-        # load (merged, decimated: robot_meshes), else the body's primitive geoms merged.
+        # load (merged, decimated: robots.body_meshes), else the body's primitive geoms merged.
         # The browser then gets ~25 pose updates per redraw instead of one per geom.
         try:
             meshes, problems = body_meshes(robot, list(scene.body_names))

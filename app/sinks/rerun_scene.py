@@ -24,6 +24,9 @@ EE_MEASURED = "world/ee/measured"
 COM = "world/com"
 FEET = "world/feet"
 SUPPORT = "world/support_polygon"
+#: Foot contact forces as arrows up from the measured feet, 1 mm per newton.
+CONTACTS = "world/contact_forces"
+CONTACT_M_PER_N = 1e-3
 HAND = "world/operator/right_hand"
 STRATEGY_LOG = "log/strategy"
 PLOTS = "plots"
@@ -42,11 +45,27 @@ def _colors(prims: list[ScenePrimitive]) -> np.ndarray:
     return (np.array([p.rgba for p in prims]) * 255).astype(np.uint8)
 
 
-def log_robot_model(rec: rr.RecordingStream, scene: SceneDescription) -> None:
-    """The robot's primitives, static, grouped per body and shape (one archetype each)."""
+def log_robot_model(rec: rr.RecordingStream, scene: SceneDescription, robot: str | None = None) -> None:
+    """The robot model, static, under each body's entity (which its transforms move): the
+    body's URDF visual meshes merged and decimated (``robots.body_meshes``, as the console
+    draws them) where ``robot`` names a description whose meshes load, else its primitives
+    grouped per body and shape (one archetype each)."""
+    meshed: set[int] = set()
+    if robot is not None:
+        from robots.body_meshes import body_meshes
+
+        meshes, _problems = body_meshes(robot, list(scene.body_names), max_faces=1500)
+        for b, m in meshes.items():
+            rec.log(
+                f"{body_path(scene.body_names[b])}/mesh",
+                rr.Mesh3D(vertex_positions=m.vertices, triangle_indices=m.faces, albedo_factor=(*m.rgb, 255)),
+                static=True,
+            )
+            meshed.add(b)
     groups: dict[tuple[int, str], list[ScenePrimitive]] = defaultdict(list)
     for p in scene.primitives:
-        groups[(p.body, p.shape)].append(p)
+        if p.body not in meshed:
+            groups[(p.body, p.shape)].append(p)
     for (body, shape), prims in groups.items():
         path = f"{body_path(scene.body_names[body])}/{shape}"
         pos = np.array([p.pos for p in prims])

@@ -65,8 +65,8 @@ class RerunSender:
         # Only bodies with shapes move in the view (massless frames draw nothing): each
         # body is one send_columns call, ~0.6 ms of Python.
         self.drawn = sorted({p.body for p in sc.primitives})
+        self.sc = sc
         self.rec, self.lines = open_stream(targets, cfg)
-        scene.log_robot_model(self.rec, sc)
 
     def send(self, cols: dict[str, np.ndarray], n: int, events: list) -> None:
         """Rows ``0..n-1`` of ``cols`` and the strategy changes ``events`` (tick, t, name)."""
@@ -109,6 +109,16 @@ class RerunSender:
             pidx = [rr.TimeColumn("tick", sequence=c["tick"][rows].astype(np.int64)),
                     rr.TimeColumn("sim_time", duration=c["t"][rows])]  # fmt: skip
             self._send_support(pidx, c, rows)
+            force = np.zeros((rows.size, 4, 3))
+            force[:, :, 2] = np.nan_to_num(c["foot_force"][rows]) * scene.CONTACT_M_PER_N
+            force[np.isnan(c["feet"][rows]).any(axis=2)] = 0.0  # no foot position: no arrow
+            send(
+                scene.CONTACTS,
+                pidx,
+                rr.Arrows3D.columns(
+                    origins=np.nan_to_num(c["feet"][rows]).reshape(-1, 3), vectors=force.reshape(-1, 3)
+                ).partition([4] * rows.size),
+            )
             for b in self.drawn:
                 send(
                     scene.body_path(self.body_names[b]),
@@ -141,9 +151,21 @@ class RerunSender:
         self.rec.disconnect()
 
 
-def serve(conn, targets, cfg, sc: SceneDescription, extra_groups, layout: Layout, width: int) -> None:
+def serve(
+    conn,
+    targets,
+    cfg,
+    sc: SceneDescription,
+    extra_groups,
+    layout: Layout,
+    width: int,
+    robot: str | None = None,
+) -> None:
     """The sender process: ("rows", n, events) headers, each followed by its n rows as raw
-    bytes (:mod:`app.sinks.column_buffer`'s ``layout``, ``width`` values a row), then ("close",)."""
+    bytes (:mod:`app.sinks.column_buffer`'s ``layout``, ``width`` values a row), then ("close",).
+    The robot model (``robot``'s URDF meshes where they load, else primitives) is logged
+    once, after the loop has been told the sender is ready (building the meshes the first
+    time takes seconds; rows wait in the pipe meanwhile)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)  # closed by the parent, or at the pipe's end
     leave_the_loop_alone()
@@ -154,6 +176,7 @@ def serve(conn, targets, cfg, sc: SceneDescription, extra_groups, layout: Layout
         return
     conn.send(("ready", sender.lines))
     try:
+        scene.log_robot_model(sender.rec, sc, robot)
         while True:
             try:
                 msg = conn.recv()

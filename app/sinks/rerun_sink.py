@@ -96,11 +96,13 @@ class RerunSink:
         self.tick_offset, self.time_offset = 0, 0.0
         self._last_strategy: str | None = None
         self.dropped_batches = 0
+        desc = getattr(backend, "desc", None)  # a robot description: its URDF meshes in the view
+        robot = getattr(desc, "name", None)
         ctx = mp.get_context("spawn")
         self._conn, child = ctx.Pipe(duplex=True)
         self._proc = ctx.Process(
             target=rerun_sender.serve,
-            args=(child, tuple(targets), cfg, sc, self.extra_groups, self.buf.layout, self.buf.width),
+            args=(child, tuple(targets), cfg, sc, self.extra_groups, self.buf.layout, self.buf.width, robot),
             name="lta-rerun",
             daemon=False,  # it must outlive a crash of ours long enough to write the footer
         )

@@ -26,9 +26,10 @@ def _verify(path: Path) -> None:
     assert out.returncode == 0, out.stderr
 
 
-def _entities(path: Path) -> dict[str, int]:
-    """Entity path -> rows in the recording, from ``rerun rrd print``."""
-    out = subprocess.run([str(RERUN), "rrd", "print", str(path)], capture_output=True, text=True, check=True)
+def _entities(path: Path, check: bool = True) -> dict[str, int]:
+    """Entity path -> rows in the recording, from ``rerun rrd print`` (``check=False``: of
+    a recording still being written, as far as it goes)."""
+    out = subprocess.run([str(RERUN), "rrd", "print", str(path)], capture_output=True, text=True, check=check)
     rows: dict[str, int] = {}
     for line in out.stdout.splitlines():
         if line.startswith("Chunk(") and " - /" in line:
@@ -64,10 +65,12 @@ def test_saved_replay_recording_verifies_and_holds_the_telemetry(tmp_path: Path)
     for ent in (scene.EE_TARGET, scene.EE_MEASURED, scene.COM, scene.FEET):
         assert rows.get(ent) == ticks, ent
     assert rows.get(scene.SUPPORT) == ticks // 10  # with the body transforms
+    assert rows.get(scene.CONTACTS) == ticks // 10
     assert rows.get("plots/teleop/codes") == ticks and rows.get("plots/foot_force") == ticks
     assert rows.get(scene.STRATEGY_LOG, 0) >= 1  # at least the first strategy
-    # the model once (static shapes) and the bodies moved every 10th tick
-    assert rows.get(f"{scene.ROBOT}/trunk/box", 0) >= 1
+    # the model once (the URDF's meshes, static) and the bodies moved every 10th tick
+    assert rows.get(f"{scene.ROBOT}/trunk/mesh", 0) >= 1
+    assert f"{scene.ROBOT}/trunk/box" not in rows  # a meshed body draws no primitives
     assert rows.get(f"{scene.ROBOT}/trunk") == ticks // 10
 
 
@@ -85,8 +88,12 @@ def test_a_signal_mid_replay_still_closes_the_recording(tmp_path: Path, sig: sig
         stderr=subprocess.PIPE,
     )
     try:
-        # the model is logged before the first tick; wait for ticks to follow it
-        wait_until(lambda: rrd.exists() and rrd.stat().st_size > 300_000, "the recording to grow")
+        # the model (meshes) comes first; wait for ticks to follow it
+        wait_until(
+            lambda: rrd.exists() and _entities(rrd, check=False).get("plots/timing/tick_us", 0) > 0,
+            "ticks in the recording",
+            every=0.5,
+        )
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=120)
     finally:

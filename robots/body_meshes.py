@@ -1,4 +1,5 @@
-"""URDF visual meshes merged per MuJoCo body and decimated for the browser.
+"""URDF visual meshes merged per MuJoCo body and decimated for the viewers (the browser
+console, Rerun).
 
 The B1's meshes alone have ~1 M triangles (trunk 250 k); a GPU-less browser would
 crawl. Each body's visuals are merged in the body frame and reduced by quadric

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-import operator_ui.robot_meshes as rm
+import robots.body_meshes as rm
 from robots import registry
 from robots.visuals import visual_meshes
 
