@@ -8,13 +8,22 @@ TensorBoard event files, rsl_rl checkpoints ``model_N.pt`` (``--resume`` continu
 the newest), the TorchScript export ``policy.pt``, and the numpy ``policy.npz`` the
 controller loads, with ``curve.json``. rsl_rl prints per-iteration progress with an ETA.
 
-Scale-out: the same runner takes ``device="cuda"``; rsl_rl's multi-GPU mode starts from
-``torchrun`` (``WORLD_SIZE``/``RANK`` environment); nothing here needs a GPU.
+Scale-out: ``--device cuda`` trains on a GPU (rsl_rl on CUDA); several processes train one
+policy under ``torchrun --nproc_per_node N -m app.cli train ...`` (rsl_rl's multi-GPU mode:
+parameters broadcast from rank 0 at the start, gradients all-reduced every mini-batch). On
+CUDA each rank takes ``cuda:LOCAL_RANK`` and NCCL, as rsl_rl does; on CPUs (``--device
+cpu``) the same mode runs over gloo, which is how it is smoke-tested here without a GPU
+(``tests/training/test_distributed.py``: two processes, the actors equal after training).
+Each rank steps its own environments (seed + rank); rank 0 alone writes the logs, the
+checkpoints and the exports, and every rank writes ``rank{R}_params.sha256`` (its actor's
+parameters) so a run can check that they stayed in sync. Nothing here needs a GPU.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,6 +50,7 @@ class TrainConfig:
     bc_data: tuple[Path, ...] = ()
     bc_epochs: int = 30
     episode_s: float = 10.0
+    device: str = "cpu"  # cpu | cuda (under torchrun: cuda:LOCAL_RANK)
 
 
 def _start_policy(cfg: TrainConfig) -> tuple[MlpPolicy, bool]:
@@ -66,19 +76,55 @@ def _start_policy(cfg: TrainConfig) -> tuple[MlpPolicy, bool]:
     return MlpPolicy.load(Path(cfg.init)), True
 
 
-def train(cfg: TrainConfig) -> dict:
-    """Run PPO; returns a summary (losses of the last update, sha256 of the export)."""
+def _runner_class():
+    """rsl_rl's ``OnPolicyRunner`` whose multi-process mode also runs on CPUs."""
     from rsl_rl.runners import OnPolicyRunner
 
+    class Runner(OnPolicyRunner):
+        """On CUDA, rsl_rl's own multi-GPU set-up (NCCL, ``cuda:LOCAL_RANK``); on CPUs the
+        same ranks over gloo (rsl_rl 5.5.1 insists on a CUDA device per rank)."""
+
+        def _configure_multi_gpu(self) -> None:
+            world = int(os.getenv("WORLD_SIZE", "1"))
+            if world <= 1 or not str(self.device).startswith("cpu"):
+                super()._configure_multi_gpu()
+                return
+            self.gpu_world_size, self.is_distributed = world, True
+            self.gpu_local_rank = int(os.getenv("LOCAL_RANK", "0"))
+            self.gpu_global_rank = int(os.getenv("RANK", "0"))
+            self.cfg["multi_gpu"] = {
+                "global_rank": self.gpu_global_rank,
+                "local_rank": self.gpu_local_rank,
+                "world_size": world,
+            }
+            torch.distributed.init_process_group(backend="gloo", rank=self.gpu_global_rank, world_size=world)
+
+    return Runner
+
+
+def _params_sha256(module: torch.nn.Module) -> str:
+    h = hashlib.sha256()
+    for k, v in module.state_dict().items():
+        h.update(k.encode())
+        h.update(v.detach().cpu().contiguous().numpy().tobytes())
+    return h.hexdigest()
+
+
+def train(cfg: TrainConfig) -> dict:
+    """Run PPO; returns a summary (losses of the last update, sha256 of the export)."""
     from app.lta_m_env import EnvConfig, LtaMVecEnv
 
+    world, rank = int(os.getenv("WORLD_SIZE", "1")), int(os.getenv("RANK", "0"))
+    device = cfg.device
+    if device == "cuda" and world > 1:
+        device = f"cuda:{int(os.getenv('LOCAL_RANK', '0'))}"
     torch.set_num_threads(1)
-    torch.manual_seed(cfg.seed)
+    torch.manual_seed(cfg.seed)  # the same initial layers on every rank (rank 0's win anyway)
     cfg.out.mkdir(parents=True, exist_ok=True)
     shell, warm = _start_policy(cfg)
-    env = LtaMVecEnv(EnvConfig(num_envs=cfg.envs, seed=cfg.seed, episode_s=cfg.episode_s), shell)
+    env = LtaMVecEnv(EnvConfig(num_envs=cfg.envs, seed=cfg.seed + rank, episode_s=cfg.episode_s), shell)
     rcfg = ppo_config(cfg.steps_per_env, fine_tune=warm)
-    runner = OnPolicyRunner(env, rcfg, log_dir=str(cfg.out), device="cpu")
+    runner = _runner_class()(env, rcfg, log_dir=str(cfg.out), device=device)
     ckpts = sorted(cfg.out.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
     if cfg.resume and ckpts:
         runner.load(str(ckpts[-1]))
@@ -105,11 +151,18 @@ def train(cfg: TrainConfig) -> dict:
         "seed": cfg.seed,
         "wall_s": round(wall, 1),
     }
-    pol = to_numpy_policy(runner.alg.actor.mlp, shell, {**shell.meta, "ppo": meta})
-    sha = pol.save(cfg.out / "policy.npz")
-    runner.export_policy_to_jit(str(cfg.out))
-    summary = {"losses": losses, "sha256": sha, "wall_s": wall, "env_steps": env.steps}
-    (cfg.out / "curve.json").write_text(json.dumps(summary, indent=1))
+    if world > 1:
+        (cfg.out / f"rank{rank}_params.sha256").write_text(_params_sha256(runner.alg.actor) + "\n")
+    summary = {"losses": losses, "sha256": None, "wall_s": wall, "env_steps": env.steps, "rank": rank}
+    if rank == 0:
+        pol = to_numpy_policy(
+            runner.alg.actor.mlp.cpu(), shell, {**shell.meta, "ppo": {**meta, "world": world}}
+        )
+        summary["sha256"] = pol.save(cfg.out / "policy.npz")
+        runner.export_policy_to_jit(str(cfg.out))
+        (cfg.out / "curve.json").write_text(json.dumps(summary, indent=1))
+    if world > 1 and torch.distributed.is_initialized():
+        torch.distributed.destroy_process_group()
     summary["runner"] = runner
     summary["env"] = env
     return summary
@@ -129,6 +182,7 @@ def cmd_train(args) -> int:
             seed=args.seed,
             resume=args.resume,
             bc_data=tuple(args.bc_data or ()),
+            device=args.device,
         )
     )
     print(json.dumps({k: v for k, v in s.items() if k in ("sha256", "wall_s", "env_steps")}, indent=1))
