@@ -69,6 +69,7 @@ class ConsoleRecorder:
         self._sink: DatasetSink | None = None
         self._track: ReplayTrack | LiveTrack | None = None
         self._closing: bool | None = None  # keep (True) / discard (False) on the next tick
+        self._track_clip: Path | None = None  # the clip a ReplayTrack follows
         self._jobs: queue.SimpleQueue = queue.SimpleQueue()
         self._worker = threading.Thread(target=self._work, name="dataset-worker", daemon=True)
         self._worker.start()
@@ -113,7 +114,11 @@ class ConsoleRecorder:
         elif self.state == "recording":
             assert self._sink is not None and self._ep is not None
             if isinstance(self._track, ReplayTrack):
-                self._track.tick(self.mocap.replay_t)
+                if self.mocap.clip_path != self._track_clip:  # another clip loaded mid-episode
+                    self._track = None
+                    self.error = "record: the clip changed mid-episode; this episode keeps no BVH"
+                else:
+                    self._track.tick(self.mocap.replay_t)
             if self._sink.on_tick(rec):
                 self._commit(keep=True)  # full (max_episode_s), its last action in
         return False
@@ -152,6 +157,7 @@ class ConsoleRecorder:
                 return track
             if inp.replay is not None and inp.clip_path is not None:
                 max_ticks = round(self.cfg.max_episode_s / self.dt) + 2
+                self._track_clip = inp.clip_path
                 return ReplayTrack(BvhText(inp.clip_path), self.dt, max_ticks)
         except (OSError, DatasetError) as exc:
             self.error = f"record: the episode's mocap is not kept ({exc})"
