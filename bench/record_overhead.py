@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import sys
 import tempfile
 from pathlib import Path
 
@@ -94,6 +95,7 @@ def main() -> None:
     ap.add_argument(
         "--only", choices=("rerun", "dataset"), default=None, help="turn on only this part (default: both)"
     )
+    ap.add_argument("--switch-us", type=float, default=None, help="sys.setswitchinterval, µs (default: Python's)")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
     scheduling, filler = "sleeps through the slack", None
@@ -105,7 +107,9 @@ def main() -> None:
         if split is not None:
             os.sched_setaffinity(0, split[0])
             scheduling += f", CPU {min(split[0])}" + (", idle filler" if filler is not None else "")
-    print("scheduling:", scheduling, flush=True)
+    if args.switch_us is not None:
+        sys.setswitchinterval(args.switch_us * 1e-6)
+    print("scheduling:", scheduling, f"(GIL switch interval {sys.getswitchinterval() * 1e6:.0f} µs)", flush=True)
     runs: dict[str, list[dict]] = {"off": [], "on": []}
     cameras = CAMERAS if args.cameras else ()
     with tempfile.TemporaryDirectory() as d:

@@ -144,6 +144,7 @@ class VideoEncoder:
         self._feeder.start()
 
     def _feed(self) -> None:
+        leave_the_loop_alone(nice=0)  # this thread: not at the loop's priority on its CPU
         while True:
             msg = self._q.get()
             if msg is None:

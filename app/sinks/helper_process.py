@@ -19,7 +19,9 @@ from collections.abc import Iterator
 
 def leave_the_loop_alone(nice: int = 10) -> None:
     """SCHED_OTHER, niceness ``nice`` (relative to the default), every CPU the machine has
-    except the one the loop was pinned to (when it was pinned to exactly one of several)."""
+    except the one the loop was pinned to (when it was pinned to exactly one of several).
+    For the calling thread only (Linux keeps all three per thread): call it first in a
+    helper process, or in a helper thread of the loop's process."""
     with contextlib.suppress(AttributeError, PermissionError, OSError):
         os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
     with contextlib.suppress(AttributeError, PermissionError, OSError):

@@ -32,7 +32,7 @@ from app.backends.base import Backend
 from app.loop.runner import TickRecord
 from app.sinks import rerun_sender
 from app.sinks.column_buffer import ColumnBuffer
-from app.sinks.helper_process import spawning_off_the_loop
+from app.sinks.helper_process import leave_the_loop_alone, spawning_off_the_loop
 from app.sinks.rerun_target import RerunConfig, RerunTarget, RerunTargetError
 
 __all__ = ["RerunConfig", "RerunSink"]
@@ -178,6 +178,9 @@ class RerunSink:
 
     # -- forwarding thread ------------------------------------------------------------------
     def _run(self) -> None:
+        # A thread inherits the loop thread's SCHED_FIFO and CPU: at equal real-time priority
+        # on one CPU it would hold the loop off until it sleeps again.
+        leave_the_loop_alone(nice=0)
         period = 1.0 / self.cfg.rate_hz
         while not self._stop.wait(period):
             self._forward()
