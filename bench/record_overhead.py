@@ -95,7 +95,7 @@ def main() -> None:
     ap.add_argument(
         "--only", choices=("rerun", "dataset"), default=None, help="turn on only this part (default: both)"
     )
-    ap.add_argument("--switch-us", type=float, default=None, help="sys.setswitchinterval, µs (default: Python's)")
+    ap.add_argument("--switch-us", type=float, default=None, help="GIL switch interval, µs (default: Python's)")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
     scheduling, filler = "sleeps through the slack", None
@@ -109,7 +109,8 @@ def main() -> None:
             scheduling += f", CPU {min(split[0])}" + (", idle filler" if filler is not None else "")
     if args.switch_us is not None:
         sys.setswitchinterval(args.switch_us * 1e-6)
-    print("scheduling:", scheduling, f"(GIL switch interval {sys.getswitchinterval() * 1e6:.0f} µs)", flush=True)
+    gil = f"(GIL switch interval {sys.getswitchinterval() * 1e6:.0f} µs)"
+    print("scheduling:", scheduling, gil, flush=True)
     runs: dict[str, list[dict]] = {"off": [], "on": []}
     cameras = CAMERAS if args.cameras else ()
     with tempfile.TemporaryDirectory() as d:
