@@ -95,7 +95,7 @@ def main() -> None:
     ap.add_argument(
         "--only", choices=("rerun", "dataset"), default=None, help="turn on only this part (default: both)"
     )
-    ap.add_argument("--switch-us", type=float, default=None, help="GIL switch interval, µs (default: Python's)")
+    ap.add_argument("--switch-us", type=float, default=None, help="GIL switch interval, µs")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
     scheduling, filler = "sleeps through the slack", None
