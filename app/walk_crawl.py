@@ -21,6 +21,7 @@ from lta_control.metrics.locomotion_metrics import LocomotionMetrics, Locomotion
 from lta_control.policies.kinematic_walker import max_leg_length
 from lta_control.teleop.controller import TeleopController
 from lta_control.types import JointCommand, MeasuredState
+from lta_control.wbc.support_polygon import signed_margin
 from robots import registry
 from robots.description import FOOT_ORDER
 
@@ -49,7 +50,8 @@ def run_crawl(cfg: WalkConfig, profile: VelocityProfile) -> dict:
         sim, ctl_loop, dt, round(cfg.duration_s / dt), cfg.link.stale_s
     )
     try:
-        ControlLoop(sim, controller, profile.at, clock, [_CrawlSink(ctl_loop, rec)]).run()
+        sink = _CrawlSink(ctl_loop, rec)
+        ControlLoop(sim, controller, profile.at, clock, [sink]).run()
         remote = None if guard is None else remote_report(cfg.backend, sim, guard, clock)  # type: ignore[arg-type]
     finally:
         sim.close()
@@ -68,6 +70,13 @@ def run_crawl(cfg: WalkConfig, profile: VelocityProfile) -> dict:
         [],
         ctl.qp_failures,
         wall,
+    )
+    m = np.asarray(sink.swing_margin)
+    # Static or not, measured: the simulated CoM's depth inside the simulated stance feet.
+    report["crawl_swing_com_margin_m"] = (
+        {"min": float(m.min()), "p5": float(np.percentile(m, 5)), "median": float(np.median(m))}
+        if m.size
+        else None
     )
     return report if remote is None else report | remote
 
@@ -92,6 +101,7 @@ class _CrawlSink:
     def __init__(self, ctl: _EstimatedCrawl, rec: WalkRecorder) -> None:
         self.ctl, self.rec = ctl, rec
         self.c_ref = np.ones(4, dtype=bool)
+        self.swing_margin: list[float] = []  # measured CoM inside the measured stance triangle, m
 
     def on_tick(self, r: TickRecord) -> bool:
         ctl, s, e = self.ctl.ctl, r.command, self.ctl.estimate
@@ -109,6 +119,9 @@ class _CrawlSink:
         assert crawl is not None
         for k, foot in enumerate(FOOT_ORDER):
             self.c_ref[k] = foot in ctl.stance
+        feet, com = ctl.measured_feet, ctl.measured_com
+        if len(ctl.stance) == 3 and feet is not None and com is not None:
+            self.swing_margin.append(signed_margin(com[:2], np.array([feet[k][:2] for k in ctl.stance])))
         # One crawl cycle (four legs) is the gait cycle of the metrics.
         phase0 = (crawl.leg_index % 4 + (1.0 if crawl.phase == "swing" else 0.0) * 0.5) / 4.0
         return self.rec.record(

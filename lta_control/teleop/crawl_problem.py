@@ -36,7 +36,9 @@ class CrawlProblem:
             name="base",
         )
         weld = HaltConstraint(c.kin, c.desc.ee_frame, POS, relative_to=c.desc.base_frame, name="halt:ee@base")
-        self.com_task = ComTask(c.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), cfg.com_gain)
+        # The crawl's own CoM gain: its reference moves all the time (feed-forward velocity),
+        # and TeleopConfig.com_gain (10 1/s) on a body lagging ~0.2 s behind made it rock and fall.
+        self.com_task = ComTask(c.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), crawl.config.com_gain)
         self.problem = Problem(
             stance=FOOT_ORDER,
             tasks=(
@@ -90,6 +92,7 @@ class CrawlProblem:
             remove, self.foot_task = (self.foot_task,), None
             stance = FOOT_ORDER
         self.com_task.target[:2] = ref.com_target_xy
+        self.com_task.v_target[:2] = ref.com_velocity_xy
         dyaw = ref.base_yaw - self.yaw0
         cy, sy = math.cos(dyaw), math.sin(dyaw)
         Rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])

@@ -103,3 +103,35 @@ def shift_target(point_xy: np.ndarray, vertices_xy: np.ndarray, margin: float) -
     need = a < 0.0
     s = float(np.max(-a[need] / b[need]))
     return p + s * (centroid - p)
+
+
+def project_into(point_xy: np.ndarray, N: np.ndarray, d: np.ndarray, tol: float = 1e-9) -> np.ndarray | None:
+    """Nearest point to ``point_xy`` of the convex region ``N p ≤ d`` (2-D), None if it is empty.
+
+    For the few half-planes of a support polygon: the nearest point is the point itself,
+    its projection on one edge line, or the meeting point of two; the nearest feasible
+    candidate wins (closed form, no solver).
+    """
+    p = np.asarray(point_xy, dtype=float)[:2]
+    N = np.asarray(N, dtype=float)
+    d = np.asarray(d, dtype=float)
+
+    def feasible(x: np.ndarray) -> bool:
+        return bool(np.all(N @ x <= d + tol))
+
+    if feasible(p):
+        return p.copy()
+    best: np.ndarray | None = None
+    best_d = math.inf
+    k = len(d)
+    candidates = [p - (float(N[i] @ p) - d[i]) * N[i] for i in range(k)]
+    for i in range(k):
+        for j in range(i + 1, k):
+            A = N[[i, j]]
+            if abs(float(np.linalg.det(A))) > 1e-12:
+                candidates.append(np.linalg.solve(A, d[[i, j]]))
+    for q in candidates:
+        dist = float(np.linalg.norm(q - p))
+        if dist < best_d and feasible(q):
+            best, best_d = q, dist
+    return best

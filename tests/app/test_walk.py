@@ -58,13 +58,21 @@ def test_estimator_drift_over_20_s_of_trotting():
     assert se["velocity_mps"] < 0.15, se
 
 
-def test_static_crawl_walks_forward():
-    r = walk("crawl", "ramp:0.05:0.1", 14.0, seed=4)
+def test_static_crawl_walks_at_0_15_mps():
+    # 1 s stand, 1.5 s ramp to 0.15 m/s, 1.5 s hold, 1.5 s ramp down, 1.5 s rest. The crawl
+    # overlaps its CoM motion with the shifts and swings (0.35 + 0.25 s per leg, ~0.36 m
+    # steps at 0.15 m/s); the old one (CoM parked per shift and swing) made 0.13 m in 10 s.
+    r = walk("crawl", "ramp:0.15:0.1", 7.0, seed=4)
     assert not r["fell"], r
-    # One foot at a time, each after a CoM shift into the next support triangle (1-2.5 s
-    # at 0.08 m/s) and a 0.7 s swing of at most 0.15 m: about one cycle (0.15 m) in 12 s.
-    assert r["distance_m"] > 0.1
-    assert r["max_roll_rad"] < 0.15
+    assert r["max_roll_rad"] < 0.15 and r["max_pitch_rad"] < 0.15
+    # Distance the command asks for: 0.15 m/s x (1.5 + 1.5) s = 0.45 m.
+    assert r["distance_m"] == pytest.approx(0.45, rel=0.25)
+    # Measured here: median 0.06-0.09 m/s (the goal, 0.05, is not met yet).
+    assert r["velocity_tracking_error"]["median"] < 0.1
+    assert r["crawl_max_speed"] >= 0.15  # scored against the command itself, not a lower cap
+    # Static in the simulation too: the simulated CoM is inside the simulated stance
+    # triangle for most of every swing (its reference is 4 cm inside throughout).
+    assert r["crawl_swing_com_margin_m"]["median"] > 0.0
 
 
 def test_static_crawl_turns(tmp_path):
