@@ -65,7 +65,7 @@ def run_crawl(cfg: WalkConfig, profile: VelocityProfile) -> dict:
             "seed": cfg.seed,
             "state_source": "truth",
             "floor_friction": friction,
-            "crawl_max_speed": ctl.config.crawl.max_speed,
+            "crawl_max_speed": ctl.config.ts4_crawl.max_speed,
         },
         [],
         ctl.qp_failures,
@@ -106,7 +106,7 @@ class _CrawlSink:
     def on_tick(self, r: TickRecord) -> bool:
         ctl, s, e = self.ctl.ctl, r.command, self.ctl.estimate
         assert e is not None
-        caps = ctl.config.crawl
+        caps = ctl.config.ts4_crawl
         v = np.array([s.vx, s.vy])
         n = float(np.linalg.norm(v))
         if n > caps.max_speed:

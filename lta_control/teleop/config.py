@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from lta_control.gait.moving_crawl import MovingCrawlConfig
 from lta_control.gait.static_crawl import CrawlConfig
 
 
@@ -78,4 +79,9 @@ class TeleopConfig:
     debounce_s: float = 0.25
     # No operator frame for this long: TS0 (a stopped stream holds the robot within 100 ms).
     stream_timeout_s: float = 0.1
-    crawl: CrawlConfig = field(default_factory=CrawlConfig)
+    crawl: CrawlConfig = field(default_factory=CrawlConfig)  # TS2b's automatic steps
+    # ``walk --gait crawl`` (and TS4 with ts4_moving_crawl): the CoM keeps moving through
+    # shifts and swings. Off for TS4 by default: on the sample clip's TS4 segment its
+    # stance feet slipped up to 17 cm (3 mm with the parked-CoM crawl).
+    ts4_crawl: MovingCrawlConfig = field(default_factory=MovingCrawlConfig)
+    ts4_moving_crawl: bool = False

@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 from lta_control.gait.gait_table import Gait
+from lta_control.gait.moving_crawl import MovingCrawl
 from lta_control.gait.static_crawl import StaticCrawl
 from lta_control.model.measured_kinematics import MeasuredKinematics, pull_base_toward
 from lta_control.model.robot_frames import RobotFrames
@@ -107,7 +108,7 @@ class TeleopController:
         self.tick_us = 0.0
         self.measured: MeasuredState | None = None
         self.last_tick: TeleopTick | None = None  # what the last step did (sinks read it)
-        self.walk_crawl: StaticCrawl | None = None  # crawl_step's planner (no operator)
+        self.walk_crawl: MovingCrawl | None = None  # crawl_step's planner (no operator)
         self._own_command: JointCommand | None = None  # this tick's, from a strategy that drives
         self._hold_tick = False  # skip the solve this tick (a strategy was just built)
         self.measured_feet: dict[str, np.ndarray] | None = None
@@ -179,18 +180,18 @@ class TeleopController:
         """One tick of the static crawl (TS4's gait) at a commanded body velocity, no operator.
 
         ``lta-console walk --gait crawl`` drives this: U_cmd = (v_x, v_y, ω_z) in the
-        base-yaw frame (m/s, rad/s; capped by ``CrawlConfig``) instead of the hand offset.
+        base-yaw frame (m/s, rad/s; capped by ``MovingCrawlConfig``) instead of the hand offset.
         """
         t0 = time.perf_counter()
         self._begin_tick(t, measured)
         crawl = self.walk_crawl
         if crawl is None:
-            crawl = self.walk_crawl = StaticCrawl(
+            crawl = self.walk_crawl = MovingCrawl(
                 feet=self.foot_positions(),
                 nominal=self.nominal_offsets(),
                 base_xy=self.kin.placement(self.frames.base).translation[:2],
                 base_yaw=self.base_yaw(),
-                config=self.config.crawl,
+                config=self.config.ts4_crawl,
             )
             self.crawl_problem = CrawlProblem(self, crawl)
             self.problem.install(self.crawl_problem.problem)

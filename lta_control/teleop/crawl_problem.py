@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from lta_control.gait.moving_crawl import MovingCrawl, MovingCrawlReference
 from lta_control.gait.static_crawl import StaticCrawl
 from lta_control.teleop.problem import Problem, StrategyUpdate
 from lta_control.teleop.strategy_base import POS, ee_hold_task
@@ -25,7 +26,7 @@ from robots.description import FOOT_ORDER
 class CrawlProblem:
     """Built on entry into a crawl (its IK problem is :attr:`problem`); ``tick`` each controller tick."""
 
-    def __init__(self, ctl: StrategyContext, crawl: StaticCrawl) -> None:
+    def __init__(self, ctl: StrategyContext, crawl: StaticCrawl | MovingCrawl) -> None:
         self.ctl = c = ctl
         cfg = c.config
         self.base_task = FrameTask(
@@ -36,9 +37,11 @@ class CrawlProblem:
             name="base",
         )
         weld = HaltConstraint(c.kin, c.desc.ee_frame, POS, relative_to=c.desc.base_frame, name="halt:ee@base")
-        # The crawl's own CoM gain: its reference moves all the time (feed-forward velocity),
-        # and TeleopConfig.com_gain (10 1/s) on a body lagging ~0.2 s behind made it rock and fall.
-        self.com_task = ComTask(c.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), crawl.config.com_gain)
+        # A moving crawl has its own CoM gain: its reference moves all the time (velocity
+        # feed-forward), and TeleopConfig.com_gain (10 1/s) on a body lagging ~0.2 s behind
+        # made it rock and fall.
+        gain = crawl.config.com_gain if isinstance(crawl, MovingCrawl) else cfg.com_gain
+        self.com_task = ComTask(c.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), gain)
         self.problem = Problem(
             stance=FOOT_ORDER,
             tasks=(
@@ -59,7 +62,7 @@ class CrawlProblem:
 
     def tick(
         self,
-        crawl: StaticCrawl,
+        crawl: StaticCrawl | MovingCrawl,
         v_body: np.ndarray,
         yaw_rate: float,
         velocity_command: np.ndarray | None = None,
@@ -92,7 +95,8 @@ class CrawlProblem:
             remove, self.foot_task = (self.foot_task,), None
             stance = FOOT_ORDER
         self.com_task.target[:2] = ref.com_target_xy
-        self.com_task.v_target[:2] = ref.com_velocity_xy
+        if isinstance(ref, MovingCrawlReference):
+            self.com_task.v_target[:2] = ref.com_velocity_xy
         dyaw = ref.base_yaw - self.yaw0
         cy, sy = math.cos(dyaw), math.sin(dyaw)
         Rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])

@@ -17,6 +17,7 @@ import numpy as np
 
 from lta_control.errors import LtaError
 from lta_control.gait.gait_table import Gait
+from lta_control.gait.moving_crawl import MovingCrawl
 from lta_control.gait.scheduler import VelocityCommand
 from lta_control.gait.static_crawl import StaticCrawl
 from lta_control.teleop.crawl_problem import CrawlProblem
@@ -210,12 +211,13 @@ class Crawl(Strategy):
     def enter(self, hand: HandPose | None) -> Problem:
         c = self.ctl
         cfg = c.config
-        self.crawl = StaticCrawl(
+        make = MovingCrawl if cfg.ts4_moving_crawl else StaticCrawl
+        self.crawl = make(
             feet=c.foot_positions(),
             nominal=c.nominal_offsets(),
             base_xy=c.kin.placement(c.frames.base).translation[:2],
             base_yaw=c.base_yaw(),
-            config=cfg.crawl,
+            config=cfg.ts4_crawl if cfg.ts4_moving_crawl else cfg.crawl,  # type: ignore[arg-type]
         )
         self.problem = CrawlProblem(c, self.crawl)
         self.map = RelativePoseMap(1.0, 1.0)

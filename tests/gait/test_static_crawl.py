@@ -1,5 +1,4 @@
-"""Static crawl planner (thesis §3.2.2, Fig 3.3): one foot at a time, the CoM inside the
-support triangle (with a margin) for every swing, moving at the command meanwhile."""
+"""Static crawl planner (thesis §3.2.2, Fig 3.3): one foot at a time, CoM inside the triangle first."""
 
 from __future__ import annotations
 
@@ -9,7 +8,6 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from lta_control.gait.crawl_sway import SwayPhase, plan_sway
 from lta_control.gait.static_crawl import CRAWL_SEQUENCE, CrawlConfig, CrawlReference, StaticCrawl
 from lta_control.wbc.support_polygon import signed_margin
 from robots.description import FOOT_ORDER
@@ -71,7 +69,7 @@ def swings(hist):
 
 def test_leg_order_follows_crawl_sequence():
     crawl = make()
-    hist = run(crawl, 8, v=(0.05, 0.0))
+    hist = run(crawl, 8)
     order = [g[0][0].swing_foot for g in swings(hist)]
     assert order == list(CRAWL_SEQUENCE) * 2
     assert crawl.cycles_done == 2 and crawl.legs_done == 8
@@ -92,83 +90,36 @@ def test_only_one_foot_off_the_ground_at_a_time():
             assert set(ref.stance) | {ref.swing_foot} == set(FOOT_ORDER) and len(ref.stance) == 3
 
 
-@pytest.mark.parametrize(
-    ("v", "yaw_rate"),
-    [((0.01, 0.0), 0.0), ((0.08, 0.0), 0.0), ((0.15, 0.0), 0.0), ((0.18, 0.05), 0.0), ((0.03, -0.04), 0.15)],
-)
+@pytest.mark.parametrize(("v", "yaw_rate"), [((0.0, 0.0), 0.0), ((0.08, 0.0), 0.0), ((0.03, -0.04), 0.15)])
 def test_com_target_inside_support_triangle_during_swing(v, yaw_rate):
-    """Static: every swing tick's CoM reference is com_margin inside the other three feet,
-    and every shift tick's inside the four (the CoM moves all along, it never leaves)."""
     crawl = make()
     margin = crawl.config.com_margin
     hist = run(crawl, 8, v=v, yaw_rate=yaw_rate)
     n = 0
     for ref, feet in hist:
-        support = np.array([feet[k][:2] for k in ref.stance])
-        depth = signed_margin(ref.com_target_xy, support)
-        if ref.phase == "swing":
-            assert depth >= margin - 1e-6, (ref.swing_foot, depth)
-            n += 1
-        else:
-            assert depth >= margin - 1e-6 or hist.index((ref, feet)) < 400  # the first shift starts at rest
-    assert n > 8 * 0.9 * crawl.config.swing_s / DT
+        if ref.phase != "swing":
+            continue
+        tri = np.array([feet[k][:2] for k in ref.stance])
+        assert signed_margin(ref.com_target_xy, tri) >= margin - 1e-6
+        n += 1
+    assert n > 1000
 
 
-def test_com_keeps_moving_at_the_command_through_shifts_and_swings():
-    """Overlap: the CoM is never parked. Its reference keeps (on average) the commanded
-    speed through shifts and swings, and deviates from it by a few centimetres per second
-    of sway (thesis Fig 3.3 stops it for each shift, which caps a crawl at step / cycle)."""
-    v = np.array([0.15, 0.0])
+def test_shift_moves_com_smoothly_to_its_goal_before_lift_off():
     crawl = make()
-    hist = run(crawl, 16, v=v)
-    steady = hist[int(crawl.config.cycle_s / DT) :]  # after the first cycle from rest
-    com = np.array([ref.com_target_xy for ref, _ in steady])
-    t = len(steady) * DT
-    assert (com[-1] - com[0]) / t == pytest.approx(v, abs=0.01)
-    vel = np.array([ref.com_velocity_xy for ref, _ in steady])
-    dev = np.linalg.norm(vel - v, axis=1)
-    assert np.median(dev) < 0.05 and np.sqrt(np.mean(dev**2)) < 0.1
-    # The feed-forward velocity is the reference's own rate of change.
-    step = np.diff(com, axis=0) / DT
-    moving = np.array([r.phase == "shift" or not r.touchdown for r, _ in steady[1:]])
-    assert np.median(np.linalg.norm(step[moving] - vel[1:][moving], axis=1)) < 0.01
-
-
-def test_sway_plan_keeps_the_margin_and_is_none_when_impossible():
-    """The QP: each sample's CoM (path + offset) is margin inside its polygon; with room
-    to spare it does not sway; a polygon smaller than the margin has no plan."""
-    square = np.array([[0.3, 0.2], [-0.3, 0.2], [-0.3, -0.2], [0.3, -0.2]])
-    tri = np.array([[0.3, 0.2], [0.3, -0.2], [-0.3, -0.2]])  # RL lifted: CoM to the right and front
-    phases = [SwayPhase(0.3, square), SwayPhase(0.4, tri, lift_off=True), SwayPhase(0.3, square)]
-    v = np.array([0.05, 0.0])
-    plan = plan_sway(phases, np.zeros(2), v, np.zeros(2), np.zeros(2), 0.04)
-    assert plan is not None
-    assert plan.t[0] == 0.0 and plan.t[-1] == pytest.approx(1.0)
-    for t, off in zip(plan.t[1:], plan.offset[1:], strict=True):
-        p = v * t + off
-        if 0.3 - 1e-9 <= t <= 0.7 + 1e-9:
-            assert signed_margin(p, tri) >= 0.04 - 1e-6
-        else:
-            assert signed_margin(p, square) >= 0.04 - 1e-6
-    assert np.max(np.abs(plan.offset)) > 0.01  # it had to sway into the triangle
-    off, rate = plan.at(0.5)
-    assert off.shape == (2,) and rate.shape == (2,)
-    roomy = plan_sway([SwayPhase(1.0, square * 10)], np.zeros(2), v, np.zeros(2), np.zeros(2), 0.04)
-    assert roomy is not None and np.allclose(roomy.offset, 0.0, atol=1e-6)
-    tiny = square * 0.05
-    assert plan_sway([SwayPhase(0.5, tiny)], np.zeros(2), v, np.zeros(2), np.zeros(2), 0.04) is None
-
-
-def test_command_is_capped_and_a_cycle_fits_in_a_step():
-    cfg = CrawlConfig()
-    crawl = make(cfg)
-    v, wz = crawl.command(np.array([3.0, 4.0]), -5.0)
-    assert np.linalg.norm(v) == pytest.approx(cfg.max_speed) and np.allclose(
-        v / np.linalg.norm(v), [0.6, 0.8]
-    )
-    assert wz == -cfg.max_yaw_rate
-    assert cfg.max_speed * cfg.cycle_s <= cfg.max_step  # the capped speed is walkable
-    assert cfg.max_speed > 0.15
+    hist = run(crawl, 1)
+    shift = [ref.com_target_xy for ref, _ in hist if ref.phase == "shift"]
+    first_swing = next(ref for ref, _ in hist if ref.phase == "swing")
+    # Minimum-jerk: starts at the current CoM, ends at the swing's CoM target, no overshoot.
+    centroid = np.mean([f[:2] for f in FEET.values()], axis=0)
+    assert np.allclose(shift[0], centroid, atol=1e-12)
+    goal = first_swing.com_target_xy
+    d = np.linalg.norm(np.array(shift) - centroid, axis=1)
+    assert np.all(np.diff(d) >= -1e-12) and d[-1] <= np.linalg.norm(goal - centroid) + 1e-12
+    assert np.linalg.norm(shift[-1] - goal) < 1e-4
+    cfg = crawl.config
+    T = max(cfg.shift_s, float(np.linalg.norm(goal - centroid)) / cfg.shift_speed)
+    assert len(shift) == pytest.approx(T / DT, abs=1)
 
 
 def test_swing_apex_is_step_height_and_foot_lands_at_start_height():
@@ -178,7 +129,7 @@ def test_swing_apex_is_step_height_and_foot_lands_at_start_height():
         ref0, feet0 = group[0]
         z0 = feet0[ref0.swing_foot][2]
         z = np.array([ref.swing_target[2] for ref, _ in group])
-        assert z.max() - z0 == pytest.approx(h, abs=1e-4)
+        assert z.max() - z0 == pytest.approx(h, abs=1e-6)
         assert np.all(z >= z0 - 1e-12)
         last, _ = group[-1]
         assert last.touchdown
@@ -220,27 +171,12 @@ def test_foot_lands_at_its_foothold():
     assert n == 4
 
 
-def test_zero_command_stands_still():
-    """No command at the nominal stance: the crawl stands (no stepping in place)."""
+def test_zero_velocity_feet_land_where_they_started():
     crawl = make()
-    hist = [crawl.step(DT, np.zeros(2), 0.0, np.zeros(2)) for _ in range(1000)]
-    assert all(r.swing_foot is None and r.phase == "shift" for r in hist)
-    assert crawl.at_leg_boundary() and crawl.legs_done == 0
-    assert all(np.allclose(r.com_velocity_xy, 0.0) for r in hist)
-
-
-def test_after_stopping_the_feet_return_to_their_footholds_then_it_stands():
-    crawl = make()
-    run(crawl, 5, v=(0.1, 0.0))
-    legs = crawl.legs_done
-    com = crawl._com.copy()
-    for _ in range(20000):
-        ref = crawl.step(DT, np.zeros(2), 0.0, com)
-        com = ref.com_target_xy
-    assert legs < crawl.legs_done <= legs + 8 and crawl.at_leg_boundary()
-    base = crawl.base_xy
+    run(crawl, 8)
     for k in FOOT_ORDER:
-        assert np.linalg.norm(crawl.feet[k][:2] - (base + FEET[k][:2])) <= crawl.config.idle_tolerance, k
+        assert np.allclose(crawl.feet[k], FEET[k], atol=1e-9), k
+    assert np.allclose(crawl.base_xy, 0.0) and crawl.base_yaw == 0.0
 
 
 def test_forward_velocity_advances_the_feet():
@@ -251,7 +187,19 @@ def test_forward_velocity_advances_the_feet():
         assert dx > 0.05, (k, dx)
         assert abs(crawl.feet[k][1] - FEET[k][1]) < 1e-9
     t = len(hist) * DT
-    assert crawl.base_xy[0] == pytest.approx(0.05 * t, abs=0.05)
+    assert crawl.base_xy[0] == pytest.approx(0.05 * t, rel=1e-9)
+
+
+def test_speed_and_yaw_rate_are_capped():
+    cfg = CrawlConfig()
+    crawl = make(cfg)
+    for _ in range(100):
+        crawl.step(DT, np.array([3.0, 4.0]), 0.0, np.zeros(2))
+    assert np.linalg.norm(crawl.base_xy) == pytest.approx(cfg.max_speed * 100 * DT, rel=1e-9)
+    assert np.allclose(crawl.base_xy / np.linalg.norm(crawl.base_xy), [0.6, 0.8])
+    for _ in range(100):
+        crawl.step(DT, np.zeros(2), -5.0, np.zeros(2))
+    assert crawl.base_yaw == pytest.approx(-cfg.max_yaw_rate * 100 * DT, rel=1e-9)
 
 
 @pytest.mark.parametrize("max_step", [0.03, 0.05])
@@ -269,7 +217,7 @@ def test_max_step_caps_each_foot_displacement(max_step):
 def test_touchdown_probe_keeps_descending_without_contact():
     cfg = CrawlConfig()
     crawl = make(cfg)
-    hist = run(crawl, 1, v=(0.05, 0.0), contact=False)
+    hist = run(crawl, 1, contact=False)
     group = swings(hist)[0]
     ref0, feet0 = group[0]
     z0 = feet0[ref0.swing_foot][2]
@@ -290,7 +238,7 @@ def test_touchdown_probe_keeps_descending_without_contact():
 def test_touchdown_with_contact_is_immediate(contact):
     cfg = CrawlConfig()
     crawl = make(cfg)
-    group = swings(run(crawl, 1, v=(0.05, 0.0), contact=contact))[0]
+    group = swings(run(crawl, 1, contact=contact))[0]
     ref0, feet0 = group[0]
     assert len(group) == pytest.approx(cfg.swing_s / DT, abs=1)
     last = group[-1][0]
