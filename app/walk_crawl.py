@@ -1,8 +1,8 @@
-"""``lta-console walk --gait crawl``: the static crawl of TS4 at a commanded velocity.
+"""``lta-console walk --gait crawl``: the moving static crawl (TS4's opt-in) at a commanded velocity.
 
-The crawl is the teleoperation controller's own gait (thesis §3.2.2; CoM shifted into
-the next support triangle before each lift-off), driven by U_cmd instead of the
-right hand. It reads the simulator's base state (the teleop controller's base
+The crawl is the teleoperation controller's own gait (thesis §3.2.2; the CoM inside the
+support triangle of every swing, moving all along: :mod:`lta_control.gait.moving_crawl`),
+driven by U_cmd instead of the right hand. It reads the simulator's base state (the teleop controller's base
 feedback); the estimator runs alongside and is scored, but does not steer.
 """
 
