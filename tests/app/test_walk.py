@@ -70,8 +70,9 @@ def test_static_crawl_walks_at_0_15_mps():
     # Measured here: median 0.06-0.09 m/s (the goal, 0.05, is not met yet).
     assert r["velocity_tracking_error"]["median"] < 0.1
     assert r["crawl_max_speed"] >= 0.15  # scored against the command itself, not a lower cap
-    # Static in the simulation too: the simulated CoM is inside the simulated stance
-    # triangle for most of every swing (its reference is 4 cm inside throughout).
+    # Its reference is 4 cm inside every swing's triangle (tests/gait/test_moving_crawl.py);
+    # the simulated CoM is inside the simulated stance triangle for most swing ticks only
+    # (measured ~64 % at 0.15 m/s, up to 3.6 cm outside): not fully static in MuJoCo.
     assert r["crawl_swing_com_margin_m"]["median"] > 0.0
 
 
