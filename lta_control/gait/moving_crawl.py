@@ -1,9 +1,9 @@
-"""Moving static crawl (TS4's gait, ``walk --gait crawl``; thesis §3.2.2, Fig 3.3): one foot
-at a time, the CoM inside the support triangle of the other three while it is in the air,
+"""Moving static crawl (``walk --gait crawl``; TS4 with ``ts4_moving_crawl``; thesis §3.2.2,
+Fig 3.3): one foot at a time, the CoM inside the support triangle of the other three while it is in the air,
 and moving all along (:mod:`~lta_control.gait.static_crawl` parks it for each shift and
 swing; TS2b's automatic steps still use that one).
 
-Pure planning, no solver: every tick :meth:`StaticCrawl.step` returns a
+Pure planning, no solver: every tick :meth:`MovingCrawl.step` returns a
 :class:`MovingCrawlReference` (which foot swings, where it should be, where the CoM
 should be and how fast it moves) that a strategy turns into WBC tasks. Positions are
 world frame, m. Feet keys follow ``robots.description.FOOT_ORDER`` (FL, FR, RL, RR).
@@ -14,8 +14,9 @@ moves along the commanded path all along, plus a sideways/fore-aft sway planned 
 leg's start over the coming cycle (:mod:`~lta_control.gait.crawl_sway`, one small QP) so
 that it stays ``com_margin`` inside the support triangle of every swing and inside the
 four feet in between. During a swing the reference is also clamped into the triangle
-shrunk by the margin, so the crawl stays static whatever the command does meanwhile (it
-then moves slower than asked, never outside). If no sway keeps the margin, the shift
+shrunk by the margin, so the reference stays static whatever the command does meanwhile
+(it then moves slower than asked, never outside; the simulated body follows it only
+approximately: ``walk``'s ``crawl_swing_com_margin_m``). If no sway keeps the margin, the shift
 falls back to a minimum-jerk offset into the next triangle, taken more slowly.
 Stopping the CoM for each shift, as the thesis' figure draws it, caps a crawl at about
 step / cycle (0.025 m/s with the old 6 s cycles and 0.15 m steps); overlapping them, with
