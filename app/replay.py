@@ -30,6 +30,7 @@ from app.loop.runner import ControlLoop, TickRecord
 from app.metrics import TickInfo
 from app.metrics_worker import InlineMetrics, MetricsProcess, MetricsSetup
 from app.sinks.rerun_target import RerunTarget
+from app.ts4_policy import load_ts4_policy
 from lta_control.errors import LtaError
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.controller import TeleopController
@@ -169,7 +170,12 @@ def run_replay(
             raise ReplayError(str(exc)) from exc
     clip_source = BvhReplaySource(clip, mirror=cfg.mirror, references=None if cal is None else cal.references)
     desc = registry.get(cfg.robot)
-    ctl = (TeleopController if cfg.controller == "wbc" else DirectController)(desc, cfg.teleop)
+    try:
+        ctl = (TeleopController if cfg.controller == "wbc" else DirectController)(
+            desc, cfg.teleop, ts4_policy=load_ts4_policy(cfg.teleop, desc.name)
+        )
+    except LtaError as exc:
+        raise ReplayError(f"teleop: {exc}") from exc
     if cal is not None:
         apply_thresholds(cal, ctl.selector.left, ctl.selector.right, cfg.mirror)
     q0 = ctl.frames.home_q()

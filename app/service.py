@@ -26,6 +26,7 @@ from app.loop.runner import ControlLoop, TickRecord
 from app.serve_config import ServeConfig  # re-exported: callers import it from here
 from app.serve_input import InputError, ServeInput
 from app.snapshot import Snapshot
+from app.ts4_policy import load_ts4_policy
 from lta_control.errors import LtaError
 from lta_control.teleop.controller import TeleopController
 from lta_control.types import JointCommand, MeasuredState, OperatorFrame
@@ -54,7 +55,12 @@ class ControlService:
             self.input.filter = cfg.mocap_filter.make()
         except InputError as exc:
             raise ServiceError(str(exc)) from exc
-        self.ctl = TeleopController(self.desc, cfg.teleop)
+        try:
+            self.ctl = TeleopController(
+                self.desc, cfg.teleop, ts4_policy=load_ts4_policy(cfg.teleop, self.desc.name)
+            )
+        except LtaError as exc:
+            raise ServiceError(str(exc)) from exc
         self._apply_calibration()
         q0 = self.ctl.frames.home_q()
         q0_pin = np.concatenate([q0[:7], self.ctl.frames.joints_of(q0)])

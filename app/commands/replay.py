@@ -29,6 +29,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--calibration", type=Path, help="operator calibration TOML (lta-console calibrate)")
     p.add_argument(
+        "--config",
+        type=Path,
+        help="TOML whose [teleop] table sets TeleopConfig fields, as serve --config's "
+        '(e.g. ts4_gait = "trot", ts4_locomotion = "lta-m"); its other keys are serve\'s',
+    )
+    p.add_argument(
         "--controller",
         choices=("wbc", "direct"),
         default="wbc",
@@ -66,6 +72,8 @@ def print_summary(report: dict) -> None:
 def run(args: argparse.Namespace) -> int:
     from app.backends.registry import UnknownBackendError
     from app.replay import ReplayConfig, ReplayError, run_replay
+    from app.teleop_toml import load_teleop_toml
+    from lta_control.teleop.config import TeleopConfig
     from lta_control.errors import LtaError
     from mocap_adapters.bvh import BvhError
 
@@ -74,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     rerun = rerun_targets(args, "replay")
     try:
+        teleop = TeleopConfig() if args.config is None else load_teleop_toml(args.config)
         report = run_replay(
             ReplayConfig(
                 clip=args.clip,
@@ -85,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
                 duration_s=args.duration,
                 rerun=rerun,
                 calibration=args.calibration,
+                teleop=teleop,
                 backend=args.backend,
                 link=link_options(args),
             )

@@ -56,7 +56,7 @@ def load_serve_config(args: argparse.Namespace):
 
     from app.serve_input import MocapFilterConfig
     from app.service import ServeConfig
-    from lta_control.teleop.config import TeleopConfig
+    from app.teleop_toml import teleop_config
 
     cfg = ServeConfig()
     if args.config is not None:
@@ -77,14 +77,10 @@ def load_serve_config(args: argparse.Namespace):
                     raise ValueError(f"{args.config}: unknown key mocap.{k!r}; known: {sorted(fknown)}")
             data["mocap_filter"] = MocapFilterConfig(**mocap)
         known = {f.name for f in dataclasses.fields(ServeConfig)} - {"teleop", "link"}
-        tknown = {f.name for f in dataclasses.fields(TeleopConfig)}
         for k in data:
             if k not in known:
                 raise ValueError(f"{args.config}: unknown key {k!r}; known: {sorted(known)}")
-        for k in teleop:
-            if k not in tknown:
-                raise ValueError(f"{args.config}: unknown key teleop.{k!r}")
-        cfg = dataclasses.replace(cfg, **data, teleop=dataclasses.replace(TeleopConfig(), **teleop))
+        cfg = dataclasses.replace(cfg, **data, teleop=teleop_config(teleop, str(args.config)))
     if args.rerun:
         cfg.rerun = tuple(args.rerun)
     names = ("robot", "backend", "mocap", "mocap_template", "calibration", "host", "port", "status_port")

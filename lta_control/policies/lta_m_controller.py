@@ -36,7 +36,7 @@ from lta_control.gait.scheduler import (
     VelocityCommand,
 )
 from lta_control.model.robot_frames import RobotFrames
-from lta_control.policies.ee_command import ee_position_world, ee_target_world
+from lta_control.policies.ee_command import ee_position_world, ee_target_world, rot_z
 from lta_control.policies.ee_reference_filter import EeReferenceFilter, ReferenceFilterConfig
 from lta_control.policies.lta_m_layout import (
     ActionLayout,
@@ -137,8 +137,16 @@ class LtaMController:
         self.tick_us = 0.0
         self.reset(self.q_home)
 
-    def reset(self, q: np.ndarray, p_cmd: np.ndarray | None = None) -> None:
-        """Start standing at configuration ``q`` (pinocchio order)."""
+    def reset(
+        self, q: np.ndarray, p_cmd: np.ndarray | None = None, theta_cmd: np.ndarray | None = None
+    ) -> None:
+        """Start standing at configuration ``q`` (pinocchio order).
+
+        ``p_cmd``: M_cmd's position (M_cmd frames; default: the EE at q). ``theta_cmd``:
+        M_cmd's orientation, a (3, 3) rotation in the base-yaw frame B{yaw} held through
+        the run (teleop's TS4 holds the EE's pose this way); None: the pointing
+        orientation of eqs 6.4-6.8 (what π_LM was trained and evaluated with).
+        """
         self.q = q.copy()
         self.kin.update(self.q)
         feet = np.array([self.kin.placement(self.frames.feet[k]).translation for k in FOOT_ORDER])
@@ -146,6 +154,7 @@ class LtaMController:
         self.reference: GaitReference | None = None
         self.command = VelocityCommand(0.0, 0.0, 0.0, Gait.stand)
         self.p_cmd = self.nominal_p_cmd(q) if p_cmd is None else np.asarray(p_cmd, float).copy()
+        self.theta_cmd = None if theta_cmd is None else np.asarray(theta_cmd, float).copy()
         self.kalman.reset(self.p_cmd)
         self._p_ee_rel_prev: np.ndarray | None = None
         self.dq = np.zeros(self.kin.nv)
@@ -216,9 +225,13 @@ class LtaMController:
         R = pin.Quaternion(est.quat_xyzw[3], *est.quat_xyzw[:3]).toRotationMatrix()
         yaw = float(np.arctan2(R[1, 0], R[0, 0]))
         p_w = ee_position_world(p_filt, est.position, yaw)
-        self.p_cmd_world, R_cmd = ee_target_world(
-            self.p_cmd, est.position, yaw, origin=self.config.pointing_origin
-        )
+        if self.theta_cmd is None:
+            self.p_cmd_world, R_cmd = ee_target_world(
+                self.p_cmd, est.position, yaw, origin=self.config.pointing_origin
+            )
+        else:
+            self.p_cmd_world = ee_position_world(self.p_cmd, est.position, yaw)
+            R_cmd = rot_z(yaw) @ self.theta_cmd
         self.p_ref_world, self.R_cmd_world = p_w, R_cmd
         q = self.q
         q[:3], q[3:7] = est.position, est.quat_xyzw

@@ -4,7 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from lta_control.errors import LtaError
 from lta_control.gait.static_crawl import CrawlConfig
+
+#: TeleopConfig.ts4_locomotion choices: what drives the legs in TS4 with a periodic gait.
+TS4_LOCOMOTION = ("kinematic", "lta-m")
+
+
+class TeleopConfigError(LtaError, ValueError):
+    """A TeleopConfig field has a value the controller cannot use (the message names it)."""
 
 
 @dataclass
@@ -68,6 +76,12 @@ class TeleopConfig:
     # crawl, default), a periodic gait of the BGS ("trot", "walking_trot", ...) or "auto"
     # (Froude-governed): the latter two walk with the KinematicWalker.
     ts4_gait: str = "crawl"
+    # What walks in TS4 with a periodic ts4_gait: "kinematic" (the KinematicWalker: BGS +
+    # IK-WBC, arm welded to the base) or "lta-m" (π_LM + loco-manipulation WBC, the EE
+    # holding its entry pose through M_cmd; lta_control/teleop/lta_m_walk.py). The app
+    # loads the shipped policy for "lta-m" (TeleopController's ts4_policy).
+    ts4_locomotion: str = "kinematic"
+    ts4_lta_m_max_speed: tuple[float, float] = (1.1, 0.5)  # |v_xy| m/s, |ω_z| rad/s (Table 6.1 envelope)
     ts4_velocity_gain: float = 1.0  # (m/s) per m of hand offset
     ts4_yaw_gain: float = 1.0  # (rad/s) per rad of hand yaw
     ts4_deadband: float = 0.01  # m
@@ -79,3 +93,14 @@ class TeleopConfig:
     # No operator frame for this long: TS0 (a stopped stream holds the robot within 100 ms).
     stream_timeout_s: float = 0.1
     crawl: CrawlConfig = field(default_factory=CrawlConfig)
+
+    def __post_init__(self) -> None:
+        if self.ts4_locomotion not in TS4_LOCOMOTION:
+            raise TeleopConfigError(
+                f"ts4_locomotion {self.ts4_locomotion!r}: choose one of {list(TS4_LOCOMOTION)}"
+            )
+        if self.ts4_locomotion == "lta-m" and self.ts4_gait == "crawl":
+            raise TeleopConfigError(
+                'ts4_locomotion "lta-m" walks a periodic gait, but ts4_gait is "crawl" (the static '
+                'crawl): set ts4_gait to a BGS gait such as "trot"'
+            )

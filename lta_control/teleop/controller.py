@@ -26,10 +26,13 @@ from lta_control.gait.static_crawl import StaticCrawl
 from lta_control.model.measured_kinematics import MeasuredKinematics, pull_base_toward
 from lta_control.model.robot_frames import RobotFrames
 from lta_control.policies.kinematic_walker import KinematicWalker, WalkerConfig
-from lta_control.teleop.config import TeleopConfig
+from lta_control.policies.lta_m_controller import LtaMConfig, LtaMController
+from lta_control.policies.mlp_policy import MlpPolicy
+from lta_control.teleop.config import TeleopConfig, TeleopConfigError
 from lta_control.teleop.crawl_problem import CrawlProblem
 from lta_control.teleop.hand_code import Selection, StrategySelector
 from lta_control.teleop.ik_problem import IkProblem
+from lta_control.teleop.lta_m_walk import LtaMWalk
 from lta_control.teleop.mapping import yaw_rotation
 from lta_control.teleop.problem import Pose, StrategyUpdate
 from lta_control.teleop.strategies import Strategy, make_strategy
@@ -53,7 +56,10 @@ class TeleopController:
     #: the IK problem's class (the direct baseline's keeps only the commanded limb's tasks)
     problem_class: type[IkProblem] = IkProblem
 
-    def __init__(self, desc: RobotDescription, config: TeleopConfig | None = None) -> None:
+    def __init__(
+        self, desc: RobotDescription, config: TeleopConfig | None = None, ts4_policy: MlpPolicy | None = None
+    ) -> None:
+        """``ts4_policy``: π_LM for TS4 with ``ts4_locomotion = "lta-m"`` (the app loads it)."""
         self.desc = desc
         self.config = config or TeleopConfig()
         self.kin = KinematicModel(desc.urdf_xml)
@@ -65,11 +71,20 @@ class TeleopController:
         self.selector = StrategySelector(self.config.debounce_s, self.config.stream_timeout_s)
         self.all_feet: tuple[str, ...] = FOOT_ORDER
         self.walker: KinematicWalker | None = None  # TS4 with a periodic gait, built on first use
+        self.ts4_policy = ts4_policy
+        self.lta_m: LtaMController | None = None  # TS4 with ts4_locomotion "lta-m", on first use
         self.crawl_problem: CrawlProblem | None = None  # the last crawl's IK problem
         if self.config.ts4_gait not in ("crawl", "auto", *(g.value for g in Gait)):
             raise ValueError(
                 f"ts4_gait {self.config.ts4_gait!r}: choose crawl, auto or one of {[g.value for g in Gait]}"
             )
+        if self.config.ts4_locomotion == "lta-m":  # built now: a bad policy fails at start, not in TS4
+            if ts4_policy is None:
+                raise TeleopConfigError('ts4_locomotion "lta-m" needs π_LM: pass ts4_policy')
+            try:
+                self.lta_m_controller()
+            except ValueError as exc:
+                raise TeleopConfigError(f'ts4_locomotion "lta-m": {exc}') from exc
         self.reset(f.home_q())
 
     # -- lifecycle -----------------------------------------------------------------
@@ -131,6 +146,12 @@ class TeleopController:
         if self.walker is None:
             self.walker = KinematicWalker(self.desc, WalkerConfig(dt=self.config.dt))
         return self.walker
+
+    def lta_m_controller(self) -> LtaMController:
+        """TS4's π_LM stack (ts4_locomotion "lta-m"), built on first use."""
+        if self.lta_m is None:
+            self.lta_m = LtaMController(self.desc, self.ts4_policy, LtaMConfig(dt=self.config.dt))
+        return self.lta_m
 
     def foot_positions(self) -> dict[str, np.ndarray]:
         return {k: self.kin.placement(self.frames.feet[k]).translation.copy() for k in FOOT_ORDER}
@@ -221,8 +242,9 @@ class TeleopController:
 
     def _solve_and_command(self, t0: float) -> JointCommand:
         own = self._own_command
-        if own is not None:  # TS4 with a periodic gait: the walker solved its own IK
-            self.qp_solve_us = self.walker.tick_us if self.walker is not None else 0.0
+        if own is not None:  # TS4 with a periodic gait: the walker (or π_LM's WBC) solved its own IK
+            driver = self.lta_m if isinstance(self.strategy, LtaMWalk) else self.walker
+            self.qp_solve_us = driver.tick_us if driver is not None else 0.0
             self.dq = np.zeros(self.kin.nv)
             self.joint_task.dq_prev = self.dq
             self.tick_us = (time.perf_counter() - t0) * 1e6
@@ -375,6 +397,9 @@ class TeleopController:
 
     # -- hooks (the direct baseline overrides them) ----------------------------------------
     def _make(self, name: StrategyId | str) -> Strategy:
+        cfg = self.config
+        if name == StrategyId.TS4 and cfg.ts4_gait != "crawl" and cfg.ts4_locomotion == "lta-m":
+            return LtaMWalk(self, StrategyId.TS4)
         return make_strategy(self, name)
 
     def _before_enter(self, s: Strategy) -> None:

@@ -16,6 +16,7 @@ import numpy as np
 
 from lta_control.model.robot_frames import RobotFrames
 from lta_control.policies.kinematic_walker import KinematicWalker
+from lta_control.policies.lta_m_controller import LtaMController
 from lta_control.teleop.config import TeleopConfig
 from lta_control.types import MeasuredState
 from lta_control.wbc.kinematics import KinematicModel
@@ -56,3 +57,5 @@ class StrategyContext(Protocol):
     def body_settled(self) -> bool: ...
 
     def kinematic_walker(self) -> KinematicWalker: ...
+
+    def lta_m_controller(self) -> LtaMController: ...

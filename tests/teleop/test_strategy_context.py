@@ -7,7 +7,7 @@ import ast
 import inspect
 from pathlib import Path
 
-from lta_control.teleop import crawl_problem, single_foot, strategies, strategy_base
+from lta_control.teleop import crawl_problem, lta_m_walk, single_foot, strategies, strategy_base
 from lta_control.teleop.controller import TeleopController
 from lta_control.teleop.strategy_context import StrategyContext
 from robots import registry
@@ -36,7 +36,7 @@ def test_strategies_touch_the_controller_only_through_the_context():
     written: set[str] = set()
     nodes = [
         n
-        for m in (strategies, single_foot, strategy_base, crawl_problem)
+        for m in (strategies, single_foot, strategy_base, crawl_problem, lta_m_walk)
         for n in ast.walk(ast.parse(Path(m.__file__).read_text()))
     ]
     for node in nodes:
