@@ -73,8 +73,8 @@ def run(args: argparse.Namespace) -> int:
     from app.backends.registry import UnknownBackendError
     from app.replay import ReplayConfig, ReplayError, run_replay
     from app.teleop_toml import load_teleop_toml
-    from lta_control.teleop.config import TeleopConfig
     from lta_control.errors import LtaError
+    from lta_control.teleop.config import TeleopConfig
     from mocap_adapters.bvh import BvhError
 
     if not args.clip.is_file():
