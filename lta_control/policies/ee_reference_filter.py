@@ -42,18 +42,31 @@ class EeReferenceFilter:
         self._started = True
 
     def update(self, z: np.ndarray) -> np.ndarray:
-        """One predict + correct with measurement ``z`` (3,); returns p_filt (a view: copy to keep)."""
+        """One predict + correct with measurement ``z`` (3,); returns p_filt (a view: copy to keep).
+
+        The 2x2 covariance algebra is written out in floats (``P`` is kept symmetric as
+        the matrix form keeps it): at batch 1 numpy's per-call cost was most of the tick's
+        filter time (11 µs against 3 µs).
+        """
         if not self._started:
             self.reset(z)
             return self.p
-        dt = self.config.dt
+        c = self.config
+        dt = c.dt
         self.p += dt * self.v
-        P = self.F @ self.P @ self.F.T + self.Q
-        S = P[0, 0] + self.config.r
-        k0, k1 = P[0, 0] / S, P[1, 0] / S
-        innov = np.asarray(z, dtype=float) - self.p
+        (p00, p01), (p10, p11) = self.P.tolist()
+        (q00, q01), (q10, q11) = self.Q.tolist()
+        # P = F P Fᵀ + Q with F = [[1, dt], [0, 1]]
+        a00, a01 = p00 + dt * p10, p01 + dt * p11
+        n00 = a00 + dt * a01 + q00
+        n01 = a01 + q01
+        n10 = p10 + dt * p11 + q10
+        n11 = p11 + q11
+        S = n00 + c.r
+        k0, k1 = n00 / S, n10 / S
+        innov = np.subtract(z, self.p)
         self.p += k0 * innov
         self.v += k1 * innov
-        K = np.array([[k0], [k1]])
-        self.P = P - K @ P[:1, :]
+        # P - K P[0, :]
+        self.P = np.array([[n00 - k0 * n00, n01 - k0 * n01], [n10 - k1 * n00, n11 - k1 * n01]])
         return self.p

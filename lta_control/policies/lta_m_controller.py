@@ -21,6 +21,7 @@ action (an expert's, an exploring policy's) between them; ``step`` chains them w
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -134,6 +135,8 @@ class LtaMController:
         self._meas = self.kin.model.createData()
         self._qm = pin.neutral(self.kin.model)
         self.obs = np.zeros(self.layout.dim)
+        self._rot_key: list[float] | None = None
+        self._rot: tuple[np.ndarray, float] = (np.eye(3), 0.0)
         self.tick_us = 0.0
         self.reset(self.q_home)
 
@@ -176,14 +179,24 @@ class LtaMController:
         return np.array([c * dx + s * dy, -s * dx + c * dy, pe[2]])
 
     # -- the tick --------------------------------------------------------------------------
+    def _base_rotation(self, est: BaseState) -> tuple[np.ndarray, float]:
+        """(R world <- base, yaw) of the estimate; ``apply`` reuses ``observe``'s when the
+        orientation is the same (one conversion per tick)."""
+        key = est.quat_xyzw.tolist()
+        if key != self._rot_key:
+            x, y, z, w = key
+            R = pin.Quaternion(w, x, y, z).toRotationMatrix()
+            self._rot = (R, math.atan2(float(R[1, 0]), float(R[0, 0])))
+            self._rot_key = key
+        return self._rot
+
     def observe(
         self, est: BaseState, sensors: SensorInputs, cmd: VelocityCommand, p_cmd: np.ndarray
     ) -> np.ndarray:
         """Advance the BGS and build o_LM (returned; reused next tick)."""
         self.command = cmd
         self.p_cmd = np.asarray(p_cmd, dtype=float)
-        R = pin.Quaternion(est.quat_xyzw[3], *est.quat_xyzw[:3]).toRotationMatrix()
-        yaw = float(np.arctan2(R[1, 0], R[0, 0]))
+        R, yaw = self._base_rotation(est)
         ref = self.scheduler.update(
             cmd, PlanarBaseState(est.position, yaw, est.lin_vel, float(est.ang_vel[2]))
         )
@@ -191,8 +204,8 @@ class LtaMController:
         qm = self._qm
         qm[:3], qm[3:7] = est.position, est.quat_xyzw
         qm[self.frames.iq] = sensors.q
-        pin.framesForwardKinematics(self.kin.model, self._meas, qm)
-        p_ee = self._meas.oMf[self.frames.ee].translation
+        pin.forwardKinematics(self.kin.model, self._meas, qm)  # and the one frame needed:
+        p_ee = pin.updateFramePlacement(self.kin.model, self._meas, self.frames.ee).translation
         rel = R.T @ (p_ee - est.position)
         if self._p_ee_rel_prev is None:
             self._p_ee_rel_prev = rel.copy()
@@ -220,10 +233,10 @@ class LtaMController:
         """a_LM → Kalman filter → loco WBC → PD set-points (description order)."""
         a = self.actions
         self.last_action[:] = action
-        dp = np.clip(action[a.dp_ref], -self.config.max_dp_ref, self.config.max_dp_ref)
+        lim = self.config.max_dp_ref
+        dp = np.minimum(np.maximum(action[a.dp_ref], -lim), lim)  # np.clip's call costs 3x
         p_filt = self.kalman.update(self.p_cmd + dp)
-        R = pin.Quaternion(est.quat_xyzw[3], *est.quat_xyzw[:3]).toRotationMatrix()
-        yaw = float(np.arctan2(R[1, 0], R[0, 0]))
+        _, yaw = self._base_rotation(est)
         p_w = ee_position_world(p_filt, est.position, yaw)
         if self.theta_cmd is None:
             self.p_cmd_world, R_cmd = ee_target_world(

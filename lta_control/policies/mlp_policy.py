@@ -48,7 +48,10 @@ class MlpPolicy:
         self._W32 = [np.ascontiguousarray(W, dtype=np.float32) for W in self.weights]
         self._b32 = [np.asarray(b, dtype=np.float32) for b in self.biases]
         self._h = [np.empty(W.shape[0], dtype=np.float32) for W in self.weights]
+        self._t = [np.empty(W.shape[0], dtype=np.float32) for W in self.weights]  # LeakyReLU scratch
         self._x = np.empty(self.obs_dim, dtype=np.float32)
+        self._z = np.empty(self.obs_dim)  # the normalised observation, float64 as before the cast
+        self._layers = list(zip(self._W32, self._b32, self._h, self._t, strict=True))
         self._out = np.empty(self.act_dim)
 
     @property
@@ -61,15 +64,25 @@ class MlpPolicy:
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """a_LM for one observation (obs_dim,); the returned array is reused next call."""
+        # Every step writes into a preallocated buffer (numpy's per-call cost, ~1 µs an
+        # operation, is most of a forward at batch 1 besides the 256x512 product).
+        z = self._z
+        np.subtract(obs, self.obs_mean, out=z)
+        np.divide(z, self.obs_std, out=z)
+        np.minimum(z, self.obs_clip, out=z)
+        np.maximum(z, -self.obs_clip, out=z)
         x = self._x
-        x[:] = np.clip((obs - self.obs_mean) / self.obs_std, -self.obs_clip, self.obs_clip)
-        last = len(self._W32) - 1
-        for i, (W, b, h) in enumerate(zip(self._W32, self._b32, self._h, strict=True)):
+        x[:] = z
+        layers = self._layers
+        for W, b, h, t in layers[:-1]:
             np.matmul(W, x, out=h)
             h += b
-            if i < last:
-                np.maximum(h, LEAKY_SLOPE * h, out=h)  # LeakyReLU
+            np.multiply(h, LEAKY_SLOPE, out=t)
+            np.maximum(h, t, out=h)  # LeakyReLU
             x = h
+        W, b, h, _ = layers[-1]
+        np.matmul(W, x, out=h)
+        h += b
         out = self._out
         np.multiply(self._h[-1], self.act_scale, out=out)
         out += self.act_offset

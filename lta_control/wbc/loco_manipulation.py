@@ -12,12 +12,21 @@ The IK model's floating base is set to the estimated base pose each tick and *lo
 the policy decides; a free base would let the QP "reach" the EE target by moving a base
 it does not control. The joints are the IK's own integrated set-points (smooth, as in the
 teleoperation configuration), so the leg task low-passes ``q_ref`` at K_p^Jnt = 0.45 per tick.
+
+With the base locked the QP separates, and :meth:`LocoManipulationWbc.solve` solves it in
+its two parts: no EE or collision row has a leg column (the legs are not on the base → EE
+chain) and the base's columns are fixed at zero, so the legs see only their own unit
+diagonal (eq 6.15) and box bounds — their optimum is the clipped desired rate — and the
+rest is a QP over the arm's joints alone (the EE rows, the collision row when it is
+active, the arm's bounds). Same optimum as the whole QP (:meth:`solve_whole`, checked
+against it in the tests), at a fraction of its assembly cost (bench/lta_m_tick.py).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import daqp
 import numpy as np
 
 from lta_control.model.robot_frames import RobotFrames
@@ -67,6 +76,20 @@ class LocoManipulationWbc:
             CollisionConstraint(kin, d.base_frame, d.ee_frame, c.d_influence, c.d_security, c.collision_xi)
         )
         self.failures = 0
+        # the separable form's index sets (module docstring)
+        nv = kin.nv
+        rest = np.setdiff1d(np.arange(6, nv), self.leg_v)
+        self.arm_v = _as_slice(rest)
+        self._n_arm = len(rest)
+        self._eps_arm = self.ik.tikhonov * np.eye(self._n_arm)
+        self._leg_scale = 1.0 / (1.0 + self.ik.tikhonov)
+        self._lo = np.empty(nv - 6)
+        self._hi = np.empty(nv - 6)
+        self._leg_b = self.leg_v - 6  # leg entries of the (nv - 6,) joint bounds
+        self._arm_b = _as_slice(rest - 6)
+        self._sense_box = np.zeros(self._n_arm, dtype=np.int32)
+        self._sense_row = np.zeros(self._n_arm + 1, dtype=np.int32)
+        self._no_rows = np.zeros((0, self._n_arm))
 
     def solve(
         self,
@@ -77,8 +100,63 @@ class LocoManipulationWbc:
         R_cmd: np.ndarray,
     ) -> np.ndarray:
         """q̇ (nv,) at configuration ``q`` (pinocchio order); zero when the QP fails
-        (counted in :attr:`failures`: the set-points then hold)."""
-        self.kin.update(q, com=False)  # no CoM task or constraint here (§6.2.2)
+        (counted in :attr:`failures`: the set-points then hold). The separable form
+        (module docstring)."""
+        ik = self.ik
+        cons = ik.constraints
+        with_collision = len(cons) == 1 and cons[0] is self.collision
+        if len(ik.tasks) != 2 or not (with_collision or not cons):  # composed otherwise: the whole QP
+            return self.solve_whole(q, q_ref_legs, dq_legs, p_ref, R_cmd)
+        kin = self.kin
+        kin.update(q, com=False)  # no CoM task or constraint here (§6.2.2)
+        self.leg_task.q_ref = q_ref_legs
+        self.leg_task.dq = dq_legs
+        self.ee_task.set_target(p_ref, R_cmd)
+        lo, hi = self._lo, self._hi
+        ik._joint_bounds_into(kin.q, lo, hi)
+        dq = np.zeros(kin.nv)
+        # legs: H = (1 + ε) I, f = -desired, box bounds → the clipped optimum
+        legs = self.leg_task.desired_rates(kin)
+        legs *= self._leg_scale
+        np.minimum(legs, hi[self._leg_b], out=legs)
+        np.maximum(legs, lo[self._leg_b], out=legs)
+        # arm: the EE rows (and the collision row when active) over the arm's columns
+        A, b = self.ee_task.rows(kin)
+        Ja = A[:, self.arm_v]
+        H = Ja.T @ Ja
+        H += self._eps_arm
+        f = -(b @ Ja)
+        blo, bhi = lo[self._arm_b], hi[self._arm_b]
+        if with_collision:
+            C, c_lo, c_hi = self.collision.rows(kin, ik.dt)
+        if with_collision and self.collision.active:
+            rows, sense = np.ascontiguousarray(C[:, self.arm_v]), self._sense_row
+            blo, bhi = np.concatenate((blo, c_lo)), np.concatenate((bhi, c_hi))
+        else:
+            rows, sense = self._no_rows, self._sense_box
+        x, _, exitflag, _ = daqp.solve(H, f, rows, bhi, blo, sense)
+        ik.last_exitflag = int(exitflag)
+        try:
+            InfeasibleQPError.check(np.asarray(x), exitflag, [c.name for c in ik.constraints])
+        except InfeasibleQPError:
+            self.failures += 1
+            return np.zeros(kin.nv)
+        dq[self.leg_v] = legs
+        dq[self.arm_v] = x
+        ik.last_dq = dq
+        return dq
+
+    def solve_whole(
+        self,
+        q: np.ndarray,
+        q_ref_legs: np.ndarray,
+        dq_legs: np.ndarray,
+        p_ref: np.ndarray,
+        R_cmd: np.ndarray,
+    ) -> np.ndarray:
+        """:meth:`solve` as one QP over every q̇ (the library's generic assembly): the
+        reference the separable form is tested against."""
+        self.kin.update(q, com=False)
         self.leg_task.q_ref = q_ref_legs
         self.leg_task.dq = dq_legs
         self.ee_task.set_target(p_ref, R_cmd)
@@ -87,3 +165,11 @@ class LocoManipulationWbc:
         except InfeasibleQPError:
             self.failures += 1
             return np.zeros(self.kin.nv)
+
+
+def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """``idx`` as a slice when it is a contiguous increasing run (cheaper indexing)."""
+    i0 = int(idx[0])
+    if np.array_equal(idx, np.arange(i0, i0 + len(idx))):
+        return slice(i0, i0 + len(idx))
+    return idx

@@ -154,3 +154,45 @@ def test_targets_about_the_nominal_ee_are_reached_pointing(kin, frames, offset) 
     e = wbc.ee_task.error(kin)
     assert np.linalg.norm(e[:3]) < 2e-3 and np.linalg.norm(e[3:]) < 1e-2
     assert wbc.failures == 0
+
+
+def test_the_separable_solve_is_the_whole_qp(kin, frames) -> None:
+    """With the base locked the legs and the arm decouple: ``solve`` (legs clipped in closed
+    form, an arm-only QP) gives the whole QP's optimum (``solve_whole``): at random
+    configurations (leg rates at their bounds), and along a reach into the base (the
+    collision row binding)."""
+    wbc = LocoManipulationWbc(kin, frames)
+    rng = np.random.default_rng(7)
+    clipped = 0
+    worst = 0.0
+
+    def compare(q, q_ref, dq_legs, p, R) -> np.ndarray:
+        nonlocal worst
+        a = wbc.solve(q, q_ref, dq_legs, p, R).copy()
+        b = wbc.solve_whole(q, q_ref, dq_legs, p, R)
+        worst = max(worst, float(np.max(np.abs(a - b))))
+        return a
+
+    for _ in range(60):
+        q = frames.home_q()
+        q[frames.iq] += rng.uniform(-0.3, 0.3, len(frames.iq))
+        q[:3] += rng.normal(0.0, 0.05, 3)
+        q_ref = q[wbc.leg_v + 1] + rng.normal(0.0, 0.3, 12)  # large: some leg rates hit their bounds
+        kin.update(q)
+        M = kin.placement(frames.ee)
+        a = compare(q, q_ref, rng.normal(0.0, 1.0, 12), M.translation + rng.normal(0.0, 0.1, 3), M.rotation)
+        lo, hi = wbc.ik.joint_bounds(q)
+        legs, llo, lhi = a[wbc.leg_v], lo[wbc.leg_v - 6], hi[wbc.leg_v - 6]
+        clipped += int(np.any(np.isclose(legs, llo) | np.isclose(legs, lhi)))
+    q = frames.home_q()
+    kin.update(q)
+    R0 = kin.placement(frames.ee).rotation.copy()
+    q_ref = q[wbc.leg_v + 1].copy()
+    active = 0
+    for _ in range(600):  # the EE target at the base origin, as in the collision test above
+        dq = compare(q, q_ref, np.zeros(12), q[:3].copy(), R0)
+        active += wbc.collision.active
+        q = kin.integrate(q, dq, 0.002)
+    assert clipped > 20 and active > 100, (clipped, active)
+    assert worst < 1e-8, worst
+    assert wbc.failures == 0
