@@ -24,6 +24,7 @@ against it in the tests), at a fraction of its assembly cost (bench/lta_m_tick.p
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import daqp
@@ -121,13 +122,17 @@ class LocoManipulationWbc:
         np.minimum(legs, hi[self._leg_b], out=legs)
         np.maximum(legs, lo[self._leg_b], out=legs)
         # arm: the EE rows (and the collision row when active) over the arm's columns
-        A, b = self.ee_task.rows(kin)
-        Ja = A[:, self.arm_v]
+        ee = self.ee_task
+        b = ee.error(kin)
+        b[:3] *= ee.kp + ee.kd / ee.dt  # eq 6.14's b, as CartesianLogTask.rows
+        b[3:] *= ee.kp
+        b *= ee._w
+        Ja = kin.jacobian(ee.fid)[:, self.arm_v] * ee._wcol
         H = Ja.T @ Ja
         H += self._eps_arm
         f = -(b @ Ja)
         blo, bhi = lo[self._arm_b], hi[self._arm_b]
-        if with_collision:
+        if with_collision and self._collision_near(kin):
             C, c_lo, c_hi = self.collision.rows(kin, ik.dt)
         if with_collision and self.collision.active:
             rows, sense = np.ascontiguousarray(C[:, self.arm_v]), self._sense_row
@@ -145,6 +150,19 @@ class LocoManipulationWbc:
         dq[self.arm_v] = x
         ik.last_dq = dq
         return dq
+
+    def _collision_near(self, kin: KinematicModel) -> bool:
+        """Whether the EE is inside the collision constraint's influence distance (its row
+        is then built); beyond, the row is unbounded, and only its state is updated here."""
+        c = self.collision
+        pb = kin.placement(c.bid).translation
+        pe = kin.placement(c.eid).translation
+        dx, dy, dz = float(pb[0] - pe[0]), float(pb[1] - pe[1]), float(pb[2] - pe[2])
+        d = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if d >= c.d_i:
+            c.distance, c.active = d, False
+            return False
+        return True
 
     def solve_whole(
         self,
