@@ -1,6 +1,7 @@
 """Per-tick cost of the LTA-M control path at 500 Hz, beside the teleop controller's tick.
 
-    python bench/lta_m_tick.py [--ticks 2000] [--policy P.npz] [--json out/bench_lta_m_tick.json]
+    python bench/lta_m_tick.py [--ticks 2000] [--policy P.npz] [--clock wall|thread]
+        [--json out/bench_lta_m_tick.json]
 
 In closed loop with MuJoCo (trot at 0.5 m/s, EE held at its nominal pose), each tick
 times: the state estimator update, the BGS + o_LM assembly (``observe``), π_LM's
@@ -8,6 +9,11 @@ forward pass alone, the Kalman filter + loco WBC + set-points (``apply``), and t
 (the whole control tick, simulation excluded). The reference, in the same run and
 process: the teleoperation controller's tick (TS1a, the default strategy, standing),
 as bench/wbc_tick.py drives it. Medians and p99 in µs (these machines are noisy: ±40 %).
+
+``--clock thread`` times with this thread's CPU time instead of the wall clock (every timer
+in the process, the reference's too): on a shared host, time the process spends preempted
+by others is then not counted. Run it with ``OPENBLAS_NUM_THREADS=1`` so that π_LM's
+matrix products, too, run on the timed thread.
 """
 
 from __future__ import annotations
@@ -90,10 +96,14 @@ def main() -> int:
     p = argparse.ArgumentParser()
     p.add_argument("--ticks", type=int, default=2000)
     p.add_argument("--policy", type=Path, default=SHIPPED)
+    p.add_argument("--clock", choices=("wall", "thread"), default="wall", help="see the module docstring")
     p.add_argument("--json", type=Path)
     a = p.parse_args()
+    if a.clock == "thread":
+        time.perf_counter = time.thread_time  # this bench's timers and bench/wbc_tick.py's
     res = {"lta_m": bench_lta_m(a.ticks, a.policy), "teleop_tick_reference": bench_teleop(a.ticks)}
     res["target_median_us"] = 300.0
+    res["clock"] = a.clock
     for k, v in res["lta_m"].items():
         print(f"lta_m {k:18s} median {v['median_us']:8.1f} us   p99 {v['p99_us']:8.1f} us")
     r = res["teleop_tick_reference"]

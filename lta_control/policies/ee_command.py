@@ -85,9 +85,11 @@ def ee_target_world(
 
     ``origin``: the pointing origin, base-yaw frame, relative to the base position (m).
     """
-    Rz = rot_z(base_yaw)
-    p = np.empty(3)
-    p[:2] = base_pos[:2] + Rz[:2, :2] @ p_cmd[:2]
-    p[2] = p_cmd[2]
-    local = np.array([p_cmd[0] - origin[0], p_cmd[1] - origin[1], p_cmd[2] - base_pos[2] - origin[2]])
+    # Scalar arithmetic, as pointing_rotation: this runs every 500 Hz tick.
+    c, s = math.cos(base_yaw), math.sin(base_yaw)
+    x, y, z = float(p_cmd[0]), float(p_cmd[1]), float(p_cmd[2])
+    bx, by, bz = float(base_pos[0]), float(base_pos[1]), float(base_pos[2])
+    p = np.array([bx + (c * x - s * y), by + (s * x + c * y), z])
+    local = (x - origin[0], y - origin[1], z - bz - origin[2])
+    Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     return p, Rz @ pointing_rotation(local, roll)

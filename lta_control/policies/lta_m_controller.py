@@ -117,6 +117,7 @@ class LtaMController:
         self.leg_joints = np.array([names.index(n) for n in desc.leg_joints])
         self.arm_joints = np.array([names.index(n) for n in desc.arm_joints])
         self.layout = ObservationLayout(len(self.obs_joints))
+        self._obs_s, self._leg_s = _as_slice(self.obs_joints), _as_slice(self.leg_joints)  # per-tick views
         self.actions = ActionLayout(len(self.leg_joints))
         if policy is not None and (policy.obs_dim, policy.act_dim) != (self.layout.dim, self.actions.dim):
             raise ValueError(
@@ -216,9 +217,9 @@ class LtaMController:
             p_ref_world=ref.p_ref,
             base_pos=est.position,
             R_base=R,
-            q=sensors.q[self.obs_joints],
-            dq=sensors.dq[self.obs_joints],
-            tau=sensors.tau[self.obs_joints],
+            q=sensors.q[self._obs_s],
+            dq=sensors.dq[self._obs_s],
+            tau=sensors.tau[self._obs_s],
             omega_world=est.ang_vel,
             v_world=est.lin_vel,
             z=float(est.position[2] - self.sched_config.ground_z),
@@ -248,13 +249,13 @@ class LtaMController:
         self.p_ref_world, self.R_cmd_world = p_w, R_cmd
         q = self.q
         q[:3], q[3:7] = est.position, est.quat_xyzw
-        dq = self.wbc.solve(q, action[a.q_ref], sensors.dq[self.leg_joints], p_w, R_cmd)
+        dq = self.wbc.solve(q, action[a.q_ref], sensors.dq[self._leg_s], p_w, R_cmd)
         self.dq = dq
         self.q = self.kin.integrate(q, dq, self.config.dt)
         f = self.frames
         q_set = f.joints_of(self.q)
         dq_set = dq[f.iv]
-        dq_set[self.leg_joints] = 0.0
+        dq_set[self._leg_s] = 0.0
         return JointCommand(q=q_set, dq=dq_set, tau_ff=np.zeros(len(q_set)), kp=self.kp, kd=self.kd)
 
     def step(
@@ -268,3 +269,11 @@ class LtaMController:
         out = self.apply(est, sensors, self.policy.act(obs))
         self.tick_us = (time.perf_counter() - t0) * 1e6
         return out
+
+
+def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """``idx`` as a slice when it is a contiguous increasing run (a view, no copy, per tick)."""
+    i0 = int(idx[0])
+    if np.array_equal(idx, np.arange(i0, i0 + len(idx))):
+        return slice(i0, i0 + len(idx))
+    return idx
