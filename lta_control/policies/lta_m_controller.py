@@ -21,6 +21,7 @@ action (an expert's, an exploring policy's) between them; ``step`` chains them w
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -36,7 +37,7 @@ from lta_control.gait.scheduler import (
     VelocityCommand,
 )
 from lta_control.model.robot_frames import RobotFrames
-from lta_control.policies.ee_command import ee_position_world, ee_target_world
+from lta_control.policies.ee_command import ee_position_world, ee_target_world, rot_z
 from lta_control.policies.ee_reference_filter import EeReferenceFilter, ReferenceFilterConfig
 from lta_control.policies.lta_m_layout import (
     ActionLayout,
@@ -116,6 +117,7 @@ class LtaMController:
         self.leg_joints = np.array([names.index(n) for n in desc.leg_joints])
         self.arm_joints = np.array([names.index(n) for n in desc.arm_joints])
         self.layout = ObservationLayout(len(self.obs_joints))
+        self._obs_s, self._leg_s = _as_slice(self.obs_joints), _as_slice(self.leg_joints)  # per-tick views
         self.actions = ActionLayout(len(self.leg_joints))
         if policy is not None and (policy.obs_dim, policy.act_dim) != (self.layout.dim, self.actions.dim):
             raise ValueError(
@@ -134,11 +136,21 @@ class LtaMController:
         self._meas = self.kin.model.createData()
         self._qm = pin.neutral(self.kin.model)
         self.obs = np.zeros(self.layout.dim)
+        self._rot_key: list[float] | None = None
+        self._rot: tuple[np.ndarray, float] = (np.eye(3), 0.0)
         self.tick_us = 0.0
         self.reset(self.q_home)
 
-    def reset(self, q: np.ndarray, p_cmd: np.ndarray | None = None) -> None:
-        """Start standing at configuration ``q`` (pinocchio order)."""
+    def reset(
+        self, q: np.ndarray, p_cmd: np.ndarray | None = None, theta_cmd: np.ndarray | None = None
+    ) -> None:
+        """Start standing at configuration ``q`` (pinocchio order).
+
+        ``p_cmd``: M_cmd's position (M_cmd frames; default: the EE at q). ``theta_cmd``:
+        M_cmd's orientation, a (3, 3) rotation in the base-yaw frame B{yaw} held through
+        the run (teleop's TS4 holds the EE's pose this way); None: the pointing
+        orientation of eqs 6.4-6.8 (what π_LM was trained and evaluated with).
+        """
         self.q = q.copy()
         self.kin.update(self.q)
         feet = np.array([self.kin.placement(self.frames.feet[k]).translation for k in FOOT_ORDER])
@@ -146,6 +158,7 @@ class LtaMController:
         self.reference: GaitReference | None = None
         self.command = VelocityCommand(0.0, 0.0, 0.0, Gait.stand)
         self.p_cmd = self.nominal_p_cmd(q) if p_cmd is None else np.asarray(p_cmd, float).copy()
+        self.theta_cmd = None if theta_cmd is None else np.asarray(theta_cmd, float).copy()
         self.kalman.reset(self.p_cmd)
         self._p_ee_rel_prev: np.ndarray | None = None
         self.dq = np.zeros(self.kin.nv)
@@ -167,14 +180,24 @@ class LtaMController:
         return np.array([c * dx + s * dy, -s * dx + c * dy, pe[2]])
 
     # -- the tick --------------------------------------------------------------------------
+    def _base_rotation(self, est: BaseState) -> tuple[np.ndarray, float]:
+        """(R world <- base, yaw) of the estimate; ``apply`` reuses ``observe``'s when the
+        orientation is the same (one conversion per tick)."""
+        key = est.quat_xyzw.tolist()
+        if key != self._rot_key:
+            x, y, z, w = key
+            R = pin.Quaternion(w, x, y, z).toRotationMatrix()
+            self._rot = (R, math.atan2(float(R[1, 0]), float(R[0, 0])))
+            self._rot_key = key
+        return self._rot
+
     def observe(
         self, est: BaseState, sensors: SensorInputs, cmd: VelocityCommand, p_cmd: np.ndarray
     ) -> np.ndarray:
         """Advance the BGS and build o_LM (returned; reused next tick)."""
         self.command = cmd
         self.p_cmd = np.asarray(p_cmd, dtype=float)
-        R = pin.Quaternion(est.quat_xyzw[3], *est.quat_xyzw[:3]).toRotationMatrix()
-        yaw = float(np.arctan2(R[1, 0], R[0, 0]))
+        R, yaw = self._base_rotation(est)
         ref = self.scheduler.update(
             cmd, PlanarBaseState(est.position, yaw, est.lin_vel, float(est.ang_vel[2]))
         )
@@ -182,8 +205,8 @@ class LtaMController:
         qm = self._qm
         qm[:3], qm[3:7] = est.position, est.quat_xyzw
         qm[self.frames.iq] = sensors.q
-        pin.framesForwardKinematics(self.kin.model, self._meas, qm)
-        p_ee = self._meas.oMf[self.frames.ee].translation
+        pin.forwardKinematics(self.kin.model, self._meas, qm)  # and the one frame needed:
+        p_ee = pin.updateFramePlacement(self.kin.model, self._meas, self.frames.ee).translation
         rel = R.T @ (p_ee - est.position)
         if self._p_ee_rel_prev is None:
             self._p_ee_rel_prev = rel.copy()
@@ -194,9 +217,9 @@ class LtaMController:
             p_ref_world=ref.p_ref,
             base_pos=est.position,
             R_base=R,
-            q=sensors.q[self.obs_joints],
-            dq=sensors.dq[self.obs_joints],
-            tau=sensors.tau[self.obs_joints],
+            q=sensors.q[self._obs_s],
+            dq=sensors.dq[self._obs_s],
+            tau=sensors.tau[self._obs_s],
             omega_world=est.ang_vel,
             v_world=est.lin_vel,
             z=float(est.position[2] - self.sched_config.ground_z),
@@ -211,24 +234,28 @@ class LtaMController:
         """a_LM → Kalman filter → loco WBC → PD set-points (description order)."""
         a = self.actions
         self.last_action[:] = action
-        dp = np.clip(action[a.dp_ref], -self.config.max_dp_ref, self.config.max_dp_ref)
+        lim = self.config.max_dp_ref
+        dp = np.minimum(np.maximum(action[a.dp_ref], -lim), lim)  # np.clip's call costs 3x
         p_filt = self.kalman.update(self.p_cmd + dp)
-        R = pin.Quaternion(est.quat_xyzw[3], *est.quat_xyzw[:3]).toRotationMatrix()
-        yaw = float(np.arctan2(R[1, 0], R[0, 0]))
+        _, yaw = self._base_rotation(est)
         p_w = ee_position_world(p_filt, est.position, yaw)
-        self.p_cmd_world, R_cmd = ee_target_world(
-            self.p_cmd, est.position, yaw, origin=self.config.pointing_origin
-        )
+        if self.theta_cmd is None:
+            self.p_cmd_world, R_cmd = ee_target_world(
+                self.p_cmd, est.position, yaw, origin=self.config.pointing_origin
+            )
+        else:
+            self.p_cmd_world = ee_position_world(self.p_cmd, est.position, yaw)
+            R_cmd = rot_z(yaw) @ self.theta_cmd
         self.p_ref_world, self.R_cmd_world = p_w, R_cmd
         q = self.q
         q[:3], q[3:7] = est.position, est.quat_xyzw
-        dq = self.wbc.solve(q, action[a.q_ref], sensors.dq[self.leg_joints], p_w, R_cmd)
+        dq = self.wbc.solve(q, action[a.q_ref], sensors.dq[self._leg_s], p_w, R_cmd)
         self.dq = dq
         self.q = self.kin.integrate(q, dq, self.config.dt)
         f = self.frames
         q_set = f.joints_of(self.q)
         dq_set = dq[f.iv]
-        dq_set[self.leg_joints] = 0.0
+        dq_set[self._leg_s] = 0.0
         return JointCommand(q=q_set, dq=dq_set, tau_ff=np.zeros(len(q_set)), kp=self.kp, kd=self.kd)
 
     def step(
@@ -242,3 +269,11 @@ class LtaMController:
         out = self.apply(est, sensors, self.policy.act(obs))
         self.tick_us = (time.perf_counter() - t0) * 1e6
         return out
+
+
+def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """``idx`` as a slice when it is a contiguous increasing run (a view, no copy, per tick)."""
+    i0 = int(idx[0])
+    if np.array_equal(idx, np.arange(i0, i0 + len(idx))):
+        return slice(i0, i0 + len(idx))
+    return idx
