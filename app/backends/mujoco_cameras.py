@@ -3,8 +3,15 @@
 The loop only copies the simulation's ``qpos`` (:meth:`MujocoSim.render_state`, a few µs);
 another process builds its own model from the same MJCF (:class:`MujocoCameraSpec`,
 picklable), sets that configuration, runs the kinematics and renders every camera. So
-rendering (13-34 ms a frame under software OpenGL here) never delays a tick. Set
-``MUJOCO_GL=egl`` in that process's environment on a machine without a display.
+rendering never delays a tick. Set ``MUJOCO_GL=egl`` in that process's environment on a
+machine without a display (``VideoEncoder`` does).
+
+Multisampling is off by default (``samples``; MuJoCo's offscreen default is 4×): under
+software OpenGL (Mesa llvmpipe, one thread) the two 256×192 cameras of the b1_z1 cost
+57-60 ms of CPU a frame with it and 22 ms without, i.e. 1.7 against 0.7 CPU-s per second
+at 30 fps, which on a 2-core machine is the difference between an encoder that keeps up
+and one that falls behind and competes with the loop for the memory bus. The edges are
+aliased; at these sizes that is what a learned policy's camera sees anyway.
 """
 
 from __future__ import annotations
@@ -25,6 +32,7 @@ class MujocoCameraSpec:
     cameras: tuple[str, ...]
     width: int
     height: int
+    samples: int = 0  # multisampling (MSAA) of the offscreen buffer; see the module docstring
 
     def open(self) -> MujocoCameras:
         return MujocoCameras(self)
@@ -36,6 +44,7 @@ class MujocoCameras:
     def __init__(self, spec: MujocoCameraSpec) -> None:
         self.spec = spec
         self.model = mujoco.MjModel.from_xml_string(spec.mjcf_xml)
+        self.model.vis.quality.offsamples = spec.samples
         self.data = mujoco.MjData(self.model)
         self.renderer = mujoco.Renderer(self.model, spec.height, spec.width)
         missing = [
