@@ -16,6 +16,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import queue
+import select
 import threading
 from fractions import Fraction
 from pathlib import Path
@@ -140,6 +141,7 @@ class VideoEncoder:
                 os.environ.pop("MUJOCO_GL", None)
         child.close()
         self._q: queue.SimpleQueue = queue.SimpleQueue()
+        self._send_lock = threading.Lock()  # one writer on the pipe at a time
         self._feeder = threading.Thread(target=self._feed, name="video-feeder", daemon=True)
         self._feeder.start()
 
@@ -150,7 +152,8 @@ class VideoEncoder:
             if msg is None:
                 return
             try:
-                self._conn.send(msg)
+                with self._send_lock:
+                    self._conn.send(msg)
             except (BrokenPipeError, OSError):
                 return
 
@@ -163,7 +166,23 @@ class VideoEncoder:
         self._q.put(("frame", key, img))
 
     def state(self, qpos: np.ndarray) -> None:
-        """Queue the configuration to render every camera at (needs a camera spec)."""
+        """Send the configuration to render every camera at (needs a camera spec).
+
+        A configuration is a few hundred bytes: written straight into the pipe from the
+        calling thread (the loop's) when nothing is queued before it and the pipe has room
+        (so the write cannot block), else queued for the feeder thread. Waking the feeder
+        for every frame cost the real-time loop deadlines: the woken thread takes the GIL
+        from the loop, then waits for a CPU on the busy other core while holding it.
+        """
+        if self._q.empty() and self._send_lock.acquire(blocking=False):
+            try:
+                if self._q.empty() and select.select([], [self._conn], [], 0)[1]:
+                    self._conn.send(("state", qpos))
+                    return
+            except (BrokenPipeError, OSError):
+                return  # the encoder is gone: finish() reports it
+            finally:
+                self._send_lock.release()
         self._q.put(("state", qpos))
 
     def _reply(self, timeout: float) -> tuple[str, object]:
