@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lta_control.gait.crawl_sway import SwayPhase, SwayPlan, plan_sway
-from lta_control.gait.static_crawl import CRAWL_SEQUENCE
+from lta_control.gait.static_crawl import CRAWL_SEQUENCE, CrawlReference, _rot2, _smooth
 from lta_control.wbc.support_polygon import project_into, support_halfplanes
 
 
@@ -82,36 +82,17 @@ class MovingCrawlConfig:
 
 
 @dataclass
-class MovingCrawlReference:
-    """What the WBC should do this tick."""
+class MovingCrawlReference(CrawlReference):
+    """What the WBC should do this tick: the static crawl's reference plus the CoM's
+    velocity feed-forward."""
 
-    phase: str  # "shift" | "swing"
-    swing_foot: str | None
-    swing_target: np.ndarray | None  # (3,) world position of the swing foot this tick
-    swing_velocity: np.ndarray | None
-    stance: tuple[str, ...]
-    com_target_xy: np.ndarray
-    base_xy: np.ndarray  # planned base position (x, y), m
-    base_yaw: float  # planned base heading, rad
-    touchdown: bool = False  # True on the tick the swing foot lands
     com_velocity_xy: np.ndarray = field(default_factory=lambda: np.zeros(2))  # feed-forward, m/s
-
-
-def _smooth(s: float) -> float:
-    """Minimum-jerk profile 0 -> 1 (zero velocity and acceleration at both ends)."""
-    s = min(max(s, 0.0), 1.0)
-    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
 
 
 def _smooth_rate(s: float) -> float:
     """d/ds of :func:`_smooth`."""
     s = min(max(s, 0.0), 1.0)
     return 30.0 * s * s * (1.0 - s) ** 2
-
-
-def _rot2(yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s], [s, c]])
 
 
 @dataclass
