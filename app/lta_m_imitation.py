@@ -5,7 +5,10 @@
 Each episode samples a command schedule (Table 5.3 style, within what the expert was
 validated on): segments of 1.5-3 s with v_x ~ U(0, --v-max) m/s, ω_z ~ U(±--wz-max) rad/s,
 a gait from the Ch. 6 pool and a ramp time t_acc ~ U(0, 0.5) s; p_cmd a sinusoid about
-the nominal EE (amplitudes U(0, 1) · --arm-amp m per axis, 0.1-0.4 Hz). The executed leg targets carry
+the nominal EE (amplitudes U(0, 1) · --arm-amp m per axis, 0.1-0.4 Hz). ``--schedule cycled``
+instead switches the gait every 2 s through the pool in the Table 6.1 order (from a random
+gait of it, after 1 s standing) under a constant or a sinusoidal v_x / ω_z command: the gait
+switches the evaluation makes, which random segments rarely chain. The executed leg targets carry
 N(0, 0.02 rad) noise (DART: the expert's labels then cover the states its own errors
 lead to); with ``--policy`` and ``--beta`` < 1 the student acts (DAgger).
 """
@@ -64,6 +67,43 @@ def sampled_commands(
     return at
 
 
+def cycled_commands(
+    rng: np.random.Generator,
+    gaits=GAIT_POOL[1:],
+    v_max: float = 1.0,
+    wz_max: float = 0.5,
+    arm_amp: tuple[float, float, float] = (0.15, 0.15, 0.15),
+) -> CommandFn:
+    """Table 6.1-like episodes with drawn parameters: 1 s standing, then the gait switched
+    every 2 s through ``gaits`` in order (from a random one); half the episodes a constant
+    v_x ~ U(0.3, v_max), half v_x = A (1 − cos(2π s / T)) / 2, ω_z = B sin(2π s / T) with
+    A ~ U(0.5, v_max), B ~ U(0, wz_max), T ~ U(6, 14) s; p_cmd sinusoids of U(0.5, 1) ·
+    ``arm_amp`` at U(0.1, 0.3) Hz. Commands ramp in over 0.5 s, as in the evaluation."""
+    start = int(rng.integers(len(gaits)))
+    constant = bool(rng.random() < 0.5)
+    v_c = float(rng.uniform(0.3, v_max))
+    A, B, T = float(rng.uniform(0.5, v_max)), float(rng.uniform(0.0, wz_max)), float(rng.uniform(6.0, 14.0))
+    amp = rng.uniform(0.5, 1.0, 3) * np.asarray(arm_amp)
+    freq = rng.uniform(0.1, 0.3, 3)
+    ph = rng.uniform(0, 2 * np.pi, 3)
+
+    def at(t: float) -> tuple[VelocityCommand, np.ndarray]:
+        if t < 1.0:
+            return VelocityCommand(0.0, 0.0, 0.0, Gait.stand), np.zeros(3)
+        s = t - 1.0
+        w = min(1.0, s / 0.5)
+        g = gaits[(start + int(s // 2.0)) % len(gaits)]
+        if constant:
+            vx, wz = v_c, 0.0
+        else:
+            vx = A * (1.0 - np.cos(2 * np.pi * s / T)) / 2.0
+            wz = B * np.sin(2 * np.pi * s / T)
+        dp = w * amp * np.sin(2 * np.pi * freq * s + ph) - w * amp * np.sin(ph)
+        return VelocityCommand(float(w * vx), 0.0, float(w * wz), g), dp
+
+    return at
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m app.lta_m_imitation")
     p.add_argument("--episodes", type=int, default=10)
@@ -76,6 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--v-max", type=float, default=1.0)
     p.add_argument("--wz-max", type=float, default=0.5)
     p.add_argument("--gaits", nargs="+", default=[g.value for g in GAIT_POOL], help="gait pool to sample")
+    p.add_argument("--schedule", choices=("sampled", "cycled"), default="sampled", help="see the docstring")
     p.add_argument(
         "--arm-amp", type=float, nargs=3, default=(0.15, 0.15, 0.15), help="p_cmd amplitudes x y z, m"
     )
@@ -89,7 +130,11 @@ def main(argv: list[str] | None = None) -> int:
             duration_s=a.duration, seed=a.seed * 1000 + ep, beta=a.beta, action_noise=a.noise, record=True
         )
         pool = tuple(Gait(g) for g in a.gaits)
-        cmds = sampled_commands(rng, a.duration, pool, a.v_max, a.wz_max, tuple(a.arm_amp))
+        if a.schedule == "cycled":
+            cycle = tuple(g for g in pool if g is not Gait.stand) or GAIT_POOL[1:]
+            cmds = cycled_commands(rng, cycle, a.v_max, a.wz_max, tuple(a.arm_amp))
+        else:
+            cmds = sampled_commands(rng, a.duration, pool, a.v_max, a.wz_max, tuple(a.arm_amp))
         out = run_episode(cfg, pol, cmds)
         keep = len(out["obs"]) - (250 if out["fell"] else 0)  # drop the last 0.5 s before a fall
         if keep > 0:

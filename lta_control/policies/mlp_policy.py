@@ -44,14 +44,29 @@ class MlpPolicy:
     def __post_init__(self) -> None:
         self.obs_std = np.maximum(self.obs_std, 1e-6)
         # The tick runs in float32 (the file's precision): half the memory traffic of the
-        # 512x93 and 256x512 products (measured: ~2x faster per forward at batch 1).
-        self._W32 = [np.ascontiguousarray(W, dtype=np.float32) for W in self.weights]
-        self._b32 = [np.asarray(b, dtype=np.float32) for b in self.biases]
-        self._h = [np.empty(W.shape[0], dtype=np.float32) for W in self.weights]
-        self._t = [np.empty(W.shape[0], dtype=np.float32) for W in self.weights]  # LeakyReLU scratch
-        self._x = np.empty(self.obs_dim, dtype=np.float32)
-        self._z = np.empty(self.obs_dim)  # the normalised observation, float64 as before the cast
-        self._layers = list(zip(self._W32, self._b32, self._h, self._t, strict=True))
+        # 512x93 and 256x512 products (measured: ~2x faster per forward at batch 1). At
+        # batch 1 numpy's per-call cost (~1 µs an operation) is half a forward, so the tick
+        # makes as few calls as it can: each bias is a last column of its layer, multiplied
+        # by a constant 1 kept at the end of the layer's input (LeakyReLU leaves 1 as 1),
+        # and the action de-normalisation is folded into the last layer.
+        f32 = np.float32
+        last = len(self.weights) - 1
+        self._Wa = []
+        for i, (W, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+            W, b = np.asarray(W, float), np.asarray(b, float)
+            if i == last:
+                W, b = W * self.act_scale[:, None], b * self.act_scale + self.act_offset
+            self._Wa.append(np.ascontiguousarray(np.hstack([W, b[:, None]]), dtype=f32))
+        self._inv_std = 1.0 / self.obs_std
+        self._neg_mean_z = (-self.obs_mean * self._inv_std).astype(f32)
+        n = self.obs_dim
+        self._x_aug = np.ones(n + 1, dtype=f32)  # [z; 1]
+        self._z = self._x_aug[:n]
+        self._h_aug = [np.ones(W.shape[0] + 1, dtype=f32) for W in self.weights[:-1]]  # [h; 1]
+        self._h = [h[:-1] for h in self._h_aug]
+        self._t = [np.empty(W.shape[0] + 1, dtype=f32) for W in self.weights[:-1]]  # LeakyReLU scratch
+        self._y = np.empty(self.act_dim, dtype=f32)
+        self._hidden = list(zip(self._Wa[:-1], self._h, self._h_aug, self._t, strict=True))
         self._out = np.empty(self.act_dim)
 
     @property
@@ -64,28 +79,20 @@ class MlpPolicy:
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """a_LM for one observation (obs_dim,); the returned array is reused next call."""
-        # Every step writes into a preallocated buffer (numpy's per-call cost, ~1 µs an
-        # operation, is most of a forward at batch 1 besides the 256x512 product).
-        z = self._z
-        np.subtract(obs, self.obs_mean, out=z)
-        np.divide(z, self.obs_std, out=z)
+        z = self._z  # float32 view of [z; 1]: z = clip((obs - mean) / std, ±clip)
+        np.multiply(obs, self._inv_std, out=z, casting="same_kind")
+        z += self._neg_mean_z
         np.minimum(z, self.obs_clip, out=z)
         np.maximum(z, -self.obs_clip, out=z)
-        x = self._x
-        x[:] = z
-        layers = self._layers
-        for W, b, h, t in layers[:-1]:
-            np.matmul(W, x, out=h)
-            h += b
-            np.multiply(h, LEAKY_SLOPE, out=t)
-            np.maximum(h, t, out=h)  # LeakyReLU
-            x = h
-        W, b, h, _ = layers[-1]
-        np.matmul(W, x, out=h)
-        h += b
+        x = self._x_aug
+        for W, h, h_aug, t in self._hidden:
+            np.dot(W, x, out=h)
+            np.multiply(h_aug, LEAKY_SLOPE, out=t)
+            np.maximum(h_aug, t, out=h_aug)  # LeakyReLU (the trailing 1 stays 1)
+            x = h_aug
+        np.dot(self._Wa[-1], x, out=self._y)
         out = self._out
-        np.multiply(self._h[-1], self.act_scale, out=out)
-        out += self.act_offset
+        out[:] = self._y
         return out
 
     def act_batch(self, obs: np.ndarray) -> np.ndarray:

@@ -56,9 +56,8 @@ TRACE_COLUMNS = [
 
 
 @pytest.fixture(scope="module")
-def b1(tmp_path_factory) -> tuple[dict, Path]:
-    trace = tmp_path_factory.mktemp("replay") / "trace.csv"
-    return run_replay(ReplayConfig(CLIP, robot="b1_z1", trace=trace)), trace
+def b1(b1_sample_replay) -> tuple[dict, Path]:
+    return b1_sample_replay
 
 
 def visited(report: dict) -> list[str]:

@@ -50,19 +50,19 @@ def _backend(robot: RobotSim, **kw) -> ZenohBackend:
     return b
 
 
-def test_the_sample_clip_over_zenoh_visits_the_same_strategies_with_comparable_errors(tmp_path):
+def test_the_sample_clip_over_zenoh_visits_the_same_strategies_with_comparable_errors(
+    tmp_path, b1_sample_replay
+):
     """Both watchdogs at 300 ms here: this test is about tracking over the link, and a
     2-core host shared with other work stalls a process past 50 ms now and then (the
     watchdogs themselves are tested below)."""
     robot = RobotSim("--watchdog-ms", "300")
-    zr, mr = tmp_path / "zenoh.json", tmp_path / "mujoco.json"
+    zr = tmp_path / "zenoh.json"
     p = run_cli("replay", str(CLIP), "--backend", "zenoh", "--connect", robot.endpoint, "--stale-ms", "300",
                 "--report", str(zr))  # fmt: skip
     assert p.returncode == 0, p.stderr
     robot_state = robot.state()
-    p = run_cli("replay", str(CLIP), "--report", str(mr))
-    assert p.returncode == 0, p.stderr
-    z, m = json.loads(zr.read_text()), json.loads(mr.read_text())
+    z, m = json.loads(zr.read_text()), b1_sample_replay[0]  # m: the same clip in MuJoCo, in process
     assert [s["name"] for s in z["strategies"]] == [s["name"] for s in m["strategies"]]
     assert not z["fell"] and not m["fell"] and z["joint_limit_violations"] == 0
     # comparable: the same tracking within a few mm (a real-time robot, sampled 2 ms apart)

@@ -1,0 +1,39 @@
+"""The imitation data's command schedules (app/lta_m_imitation.py): what each draws."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from app.lta_m_imitation import GAIT_POOL, cycled_commands, sampled_commands
+from lta_control.gait.gait_table import Gait
+
+
+def test_cycled_schedule_switches_every_2_s_in_the_table_6_1_order() -> None:
+    cycle = GAIT_POOL[1:]
+    for seed in range(6):
+        at = cycled_commands(
+            np.random.default_rng(seed), cycle, v_max=1.2, wz_max=0.5, arm_amp=(0.3, 0.3, 0.6)
+        )
+        cmd, dp = at(0.5)
+        assert cmd.gait is Gait.stand and cmd.vx == 0.0 and not dp.any()
+        seq = [at(1.0 + 2.0 * k + 1.0)[0].gait for k in range(5)]
+        i = cycle.index(seq[0])
+        assert seq == [cycle[(i + k) % len(cycle)] for k in range(5)]
+        speeds = np.array([at(t)[0].vx for t in np.arange(1.5, 11.0, 0.01)])
+        assert speeds.min() >= 0.0 and speeds.max() <= 1.2 + 1e-12
+        arm = np.array([at(t)[1] for t in np.arange(1.0, 11.0, 0.01)])
+        assert np.all(np.abs(arm) <= 2 * np.array([0.3, 0.3, 0.6]) + 1e-12)  # sin − its start value
+
+
+def test_cycled_schedules_differ_by_seed_and_ramp_in() -> None:
+    a = cycled_commands(np.random.default_rng(1))
+    b = cycled_commands(np.random.default_rng(2))
+    assert [a(t)[0] for t in (3.0, 6.0)] != [b(t)[0] for t in (3.0, 6.0)]
+    assert abs(a(1.1)[0].vx) < abs(a(1.6)[0].vx) or a(1.6)[0].vx == 0.0  # 0.5 s ramp
+
+
+def test_sampled_schedule_keeps_to_its_gait_pool() -> None:
+    pool = (Gait.trot, Gait.hop)
+    at = sampled_commands(np.random.default_rng(0), 8.0, pool, v_max=0.8)
+    gaits = {at(t)[0].gait for t in np.arange(0.0, 8.0, 0.05)}
+    assert gaits <= {Gait.stand, *pool} and gaits & set(pool)
