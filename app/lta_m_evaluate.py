@@ -14,7 +14,11 @@ model-based kinematic walker (its set-points as pure-PD targets) — both throug
 Kalman filter + loco-manipulation WBC for the arm, so the rows differ only in the legs.
 
 Report keys (means over the run, truth from the simulator): ``fell``, ``p_err_m``
-(‖p_EE − p_cmd‖), ``theta_err_rad`` (‖log(R_cmd R_EEᵀ)‖), ``v_b_err_mps``
+(‖p_EE − p_cmd‖), ``theta_err_rad`` (‖log(R_cmd R_EEᵀ)‖), with M_cmd placed on the *true*
+base (its x, y are base-relative, its z a world height: eqs 6.1-6.3);
+``p_err_est_frame_m`` / ``theta_err_est_frame_rad`` are the same errors against M_cmd placed
+on the *estimated* base, where the controller puts it (they add the estimator's drift in
+the world to the EE's error, ~0.06 m by 11 s of walking); ``v_b_err_mps``
 (‖[v_x, v_y] − command‖, base-yaw frame), ``c_err_avg_pct`` (foot-ticks whose contact
 differs from the BGS' c_ref, %), ``omega_b_err_radps`` (‖ω_B − [0, 0, ω_z^cmd]‖),
 ``gaits`` (deployed, in order), ``policy_sha256``.
@@ -69,10 +73,14 @@ def experiment(name: str):
 
 def score(tr: dict) -> dict:
     """Table 6.1's mean errors from a run's traces (see the module docstring)."""
-    p_err = np.linalg.norm(tr["p_ee"] - tr["p_cmd_w"], axis=1)
-    th = np.array(
-        [np.linalg.norm(pin.log3(Rc @ Re.T)) for Rc, Re in zip(tr["R_cmd_w"], tr["R_ee"], strict=True)]
-    )
+
+    def pose_errors(p_cmd: np.ndarray, R_cmd: np.ndarray) -> tuple[float, float]:
+        p = np.linalg.norm(tr["p_ee"] - p_cmd, axis=1)
+        th = [np.linalg.norm(pin.log3(Rc @ Re.T)) for Rc, Re in zip(R_cmd, tr["R_ee"], strict=True)]
+        return float(p.mean()), float(np.mean(th))
+
+    p_err, th_err = pose_errors(tr["p_cmd_true"], tr["R_cmd_true"])
+    p_err_est, th_err_est = pose_errors(tr["p_cmd_w"], tr["R_cmd_w"])
     v_err, w_err = [], []
     for q, v, w, c in zip(tr["base_quat"], tr["base_vel"], tr["base_omega"], tr["v_cmd"], strict=True):
         R = quat_matrix(q)
@@ -86,8 +94,10 @@ def score(tr: dict) -> dict:
         if g != "transition" and (not gaits or gaits[-1] != g):
             gaits.append(g)
     return {
-        "p_err_m": float(p_err.mean()),
-        "theta_err_rad": float(th.mean()),
+        "p_err_m": p_err,
+        "theta_err_rad": th_err,
+        "p_err_est_frame_m": p_err_est,
+        "theta_err_est_frame_rad": th_err_est,
         "v_b_err_mps": float(np.mean(v_err)),
         "c_err_avg_pct": c_err,
         "omega_b_err_radps": float(np.mean(w_err)),

@@ -19,6 +19,7 @@ from app.backends.mujoco_sim import MujocoSim
 from lta_control.estimation.state_estimator import EstimatorConfig, StateEstimator
 from lta_control.gait.gait_table import Gait
 from lta_control.gait.scheduler import VelocityCommand
+from lta_control.policies.ee_command import ee_position_world, ee_target_world, rot_z
 from lta_control.policies.kinematic_walker import KinematicWalker
 from lta_control.policies.lta_m_controller import LtaMController, SensorInputs
 from lta_control.policies.mlp_policy import MlpPolicy
@@ -83,6 +84,7 @@ def run_episode(cfg: RolloutConfig, policy: MlpPolicy | None, commands: CommandF
     obs, expert = [], []
     tr: dict[str, list] = {k: [] for k in ("t", "base_pos", "base_quat", "base_vel", "base_omega", "contact")}
     tr |= {k: [] for k in ("c_ref", "v_cmd", "p_ee", "R_ee", "p_cmd_w", "R_cmd_w", "gait")}
+    tr |= {"p_cmd_true": [], "R_cmd_true": []}
     ws = BaseState(np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(3))
     fell, t_fall = False, None
     for k in range(n):
@@ -155,6 +157,17 @@ def _trace(tr: dict, t: float, m, ctl: LtaMController, ref, cmd: VelocityCommand
     tr["v_cmd"].append((cmd.vx, cmd.vy, cmd.wz))
     tr["p_cmd_w"].append(ctl.p_cmd_world.copy())
     tr["R_cmd_w"].append(ctl.R_cmd_world.copy())
+    # M_cmd is base-relative (x, y in the base-yaw frame; z a world height): the controller
+    # places it on its *estimated* base (p_cmd_w above), the score on the true one, so that
+    # the estimator's drift in the world is not counted as an EE error.
+    Rb = quat_matrix(m.base_quat)
+    yaw = float(np.arctan2(Rb[1, 0], Rb[0, 0]))
+    if ctl.theta_cmd is None:
+        p_t, R_t = ee_target_world(ctl.p_cmd, m.base_pos, yaw, origin=ctl.config.pointing_origin)
+    else:
+        p_t, R_t = ee_position_world(ctl.p_cmd, m.base_pos, yaw), rot_z(yaw) @ ctl.theta_cmd
+    tr["p_cmd_true"].append(p_t)
+    tr["R_cmd_true"].append(R_t)
     tr["gait"].append(ref.gait.value if not ref.kappa else "transition")
     # The EE pose from the *measured* joints on the true base (what a tracker would see).
     kin, f = ctl.kin, ctl.frames

@@ -17,6 +17,7 @@ from lta_control.wbc.kinematics import KinematicModel
 from robots import registry
 
 KEYS = ("fell", "p_err_m", "theta_err_rad", "v_b_err_mps", "c_err_avg_pct", "omega_b_err_radps", "gaits")
+EST_KEYS = ("p_err_est_frame_m", "theta_err_est_frame_rad")
 
 
 def test_evaluate_reports_table_6_1_keys() -> None:
@@ -25,8 +26,10 @@ def test_evaluate_reports_table_6_1_keys() -> None:
         assert k in r
     assert r["policy_sha256"] == file_sha256(SHIPPED)
     assert r["gaits"][:2] == ["stand", "trot"]  # 1 s standing, then the cycle starts with trot
-    for k in KEYS[1:6]:
+    for k in (*KEYS[1:6], *EST_KEYS):
         assert math.isfinite(r[k]) and r[k] >= 0.0
+    # M_cmd on the true base vs on the estimate: the estimator drifts, so the two differ
+    assert r["p_err_m"] != r["p_err_est_frame_m"]
     assert r["duration_s"] == pytest.approx(3.2) or r["fell"]
 
 
