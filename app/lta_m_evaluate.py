@@ -42,11 +42,17 @@ from robots import registry
 CYCLE = (Gait.trot, Gait.run, Gait.limp, Gait.amble, Gait.hop)
 DURATION_S = 11.0
 SHIPPED = Path(__file__).resolve().parents[1] / "lta_control" / "policies" / "weights" / "lta_m_b1_z1.npz"
+#: p_cmd amplitudes (x, y, z), m, as §6.3.1 writes them. Read as peaks about the nominal EE,
+#: 13 % of the z sinusoid's path (z from 0.29 to 1.49 m on b1_z1) lies beyond the Z1's reach
+#: from its shoulder (0.87 m at most), pointing or not; read as peak-to-peak (half of these),
+#: every point is within 0.69 m. ``--p-amp`` chooses; the default is the text as written.
+P_AMP_THESIS = (0.3, 0.3, 0.6)
 
 
-def experiment(name: str):
+def experiment(name: str, p_amp: tuple[float, float, float] = P_AMP_THESIS):
     if name not in ("constant", "sinusoidal"):
         raise ValueError(f"--experiment {name!r}: choose constant or sinusoidal")
+    ax, ay, az = (float(v) for v in p_amp)
 
     def at(t: float):
         if t < 1.0:
@@ -61,9 +67,9 @@ def experiment(name: str):
             wz = 0.5 * np.sin(2 * np.pi * s / 10.0)
         dp = w * np.array(
             [
-                0.3 * np.sin(2 * np.pi * 0.2 * s),
-                0.3 * np.sin(2 * np.pi * 0.25 * s),
-                0.6 * np.sin(2 * np.pi * 0.15 * s),
+                ax * np.sin(2 * np.pi * 0.2 * s),
+                ay * np.sin(2 * np.pi * 0.25 * s),
+                az * np.sin(2 * np.pi * 0.15 * s),
             ]
         )
         return VelocityCommand(float(vx), 0.0, float(wz), gait), dp
@@ -113,6 +119,7 @@ def evaluate(
     seed: int,
     policy_path: Path = SHIPPED,
     duration_s: float = DURATION_S,
+    p_amp: tuple[float, float, float] = P_AMP_THESIS,
 ) -> dict:
     registry.get(robot)
     if locomotion not in ("lta-m", "kinematic"):
@@ -132,7 +139,9 @@ def evaluate(
         beta=1.0 if pol is None else 0.0,
         sim_factory=sim_factory,
     )
-    tr = run_episode(cfg, pol, experiment(experiment_name))
+    if len(p_amp) != 3 or min(p_amp) < 0.0:
+        raise ValueError(f"--p-amp {list(p_amp)}: three amplitudes x y z in m, none negative")
+    tr = run_episode(cfg, pol, experiment(experiment_name, p_amp))
     out = {
         "experiment": experiment_name,
         "terrain": terrain,
@@ -144,6 +153,7 @@ def evaluate(
         "duration_s": float(tr["t"][-1] + cfg.dt),
         "qp_failures": int(tr["qp_failures"]),
         "policy_sha256": file_sha256(policy_path) if pol is not None else None,
+        "p_amp_m": [float(v) for v in p_amp],
     }
     return out | score(tr)
 
@@ -151,7 +161,13 @@ def evaluate(
 def cmd_evaluate(args) -> int:
     try:
         rep = evaluate(
-            args.experiment, args.terrain, args.locomotion, args.robot, args.seed, args.policy or SHIPPED
+            args.experiment,
+            args.terrain,
+            args.locomotion,
+            args.robot,
+            args.seed,
+            args.policy or SHIPPED,
+            p_amp=tuple(args.p_amp),
         )
     except (ValueError, KeyError) as exc:
         print(f"lta-console evaluate: {exc}", file=sys.stderr)

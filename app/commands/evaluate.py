@@ -21,6 +21,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--robot", default=registry.DEFAULT)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--policy", type=Path, help="policy .npz (default: the shipped one)")
+    p.add_argument(
+        "--p-amp",
+        type=float,
+        nargs=3,
+        default=[0.3, 0.3, 0.6],  # app.lta_m_evaluate.P_AMP_THESIS (not imported here: heavy)
+        metavar=("X", "Y", "Z"),
+        help="p_cmd amplitudes about the nominal EE, m (default: §6.3.1 as written; app/lta_m_evaluate.py)",
+    )
     p.add_argument("--report", type=Path)
 
 

@@ -66,3 +66,26 @@ def test_rough_terrain_height_and_level_start() -> None:
     assert np.ptp(sim.model.hfield_data) == pytest.approx(1.0)
     m = sim.read()
     assert m.foot_contact.all()  # standing on the level start plateau
+
+
+def test_evaluate_p_amp_default_is_the_thesis_text_and_bad_amplitudes_exit_2(capsys) -> None:
+    import argparse
+
+    from app.commands import evaluate as evaluate_cmd
+    from app.lta_m_evaluate import P_AMP_THESIS
+
+    parser = argparse.ArgumentParser()
+    evaluate_cmd.add_parser(parser.add_subparsers())
+    args = parser.parse_args(["evaluate", "--experiment", "constant"])
+    assert tuple(args.p_amp) == P_AMP_THESIS
+    assert main(["evaluate", "--experiment", "constant", "--p-amp", "0.1", "-0.1", "0.2"]) == 2
+    assert "--p-amp" in capsys.readouterr().err
+
+
+def test_evaluate_p_amp_scales_the_ee_command() -> None:
+    """Half the amplitudes are reported, and the EE follows the smaller (reachable) path closer."""
+    run = dict(experiment_name="sinusoidal", terrain="flat", locomotion="kinematic", robot="b1_z1", seed=0)
+    full = evaluate(**run, duration_s=3.0)
+    half = evaluate(**run, duration_s=3.0, p_amp=(0.15, 0.15, 0.3))
+    assert half["p_amp_m"] == [0.15, 0.15, 0.3] and full["p_amp_m"] == [0.3, 0.3, 0.6]
+    assert half["p_err_m"] < full["p_err_m"]
