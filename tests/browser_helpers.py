@@ -7,6 +7,8 @@ on a busy host; a script call waits only for the page's main thread.
 
 from __future__ import annotations
 
+import os
+
 from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
 from serve_helpers import wait_until
@@ -20,8 +22,12 @@ def new_browser() -> webdriver.Chrome:
     opts.binary_location = CHROMIUM
     for a in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
               "--disable-component-update", "--disable-sync", "--no-first-run",
-              "--window-size=1000,700"):  # fmt: skip
+              ):  # fmt: skip
         opts.add_argument(a)
+    # Chromium rasterises WebGL in software here, so the page's cost grows with its pixels:
+    # 700x480 ran two console tests in 55 s where 1000x700 took 77 s (same host, same load).
+    # The README screenshot (`make screenshot`) keeps the larger window.
+    opts.add_argument("--window-size=" + ("1000,700" if os.environ.get("LTA_SCREENSHOT") else "700,480"))
     d = webdriver.Chrome(options=opts, service=Service(CHROMEDRIVER))
     # A starved renderer is slow, not wrong: one script call may wait for it this long.
     d.set_script_timeout(120)
