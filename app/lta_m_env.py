@@ -182,7 +182,14 @@ class _One:
         feet = np.array([self._truth.oMf[f.feet[k]].translation for k in FOOT_ORDER])
         v_feet = np.zeros((4, 3)) if self.feet_prev is None else (feet - self.feet_prev) / self.cfg.dt
         self.feet_prev = feet
-        feet_est = np.array([ctl._meas.oMf[f.feet[k]].translation for k in FOOT_ORDER])  # BGS' world
+        # The feet on the estimated base (the BGS' world), from this tick's measured joints.
+        # ``observe`` places only the EE frame, so each foot frame is placed here: reading
+        # ``oMf`` alone gave the feet of the episode's first tick, and the foot term grew
+        # with the distance walked (r_f ≈ 12 a tick by the end of a 300-iteration run).
+        model = ctl.kin.model
+        feet_est = np.array(
+            [pin.updateFramePlacement(model, ctl._meas, f.feet[k]).translation for k in FOOT_ORDER]
+        )
         dq = m.dq
         ddq = (dq - self.dq_prev) / self.cfg.dt
         self.dq_prev = dq.copy()
