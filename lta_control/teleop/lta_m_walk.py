@@ -35,9 +35,8 @@ from lta_control.gait.gait_table import Gait
 from lta_control.gait.scheduler import VelocityCommand
 from lta_control.policies.ee_command import rot_z
 from lta_control.policies.lta_m_controller import LtaMController, SensorInputs
-from lta_control.teleop.mapping import RelativePoseMap
 from lta_control.teleop.problem import NO_UPDATE, StrategyUpdate
-from lta_control.teleop.strategies import GaitWalk, _hand_velocity
+from lta_control.teleop.strategies import GaitWalk, _hand_velocity, anchor_walk
 from lta_control.teleop.strategy_base import Strategy
 from lta_control.types import HandPose
 from lta_control.wbc.feedforward import GravityFeedForward
@@ -52,14 +51,7 @@ class LtaMWalk(Strategy):
     def enter(self, hand: HandPose | None) -> None:
         c = self.ctl
         self.lta_m: LtaMController = c.lta_m_controller()
-        self.gait: Gait | str = "auto" if c.config.ts4_gait == "auto" else Gait(c.config.ts4_gait)
-        self.map = RelativePoseMap(1.0, 1.0)
-        assert hand is not None
-        Mb = c.kin.placement(c.frames.base)
-        self.map.anchor(hand, Mb.translation, Mb.rotation, Mb.rotation)
-        self.hand = hand
-        self.settled = 0
-        self._failures = 0
+        Mb = anchor_walk(self, hand)
         self._tau = np.zeros(len(c.desc.joints))
         self._feedforward = GravityFeedForward(c.kin)
         # M_cmd at entry: the EE pose the IK holds now, in the M_cmd frames (eqs 6.1-6.3).

@@ -247,6 +247,22 @@ class Crawl(Strategy):
         return self.problem.tick(self.crawl, v, wz, velocity_command=np.array([v[0], v[1], wz]))
 
 
+def anchor_walk(walk: Strategy, hand: HandPose | None):
+    """The TS4 entry the walks share (GaitWalk, LtaMWalk): the gait from the config, the
+    hand anchored at the base's pose (its offset becomes U_cmd), the settle count reset.
+    Returns the base placement (pinocchio SE3, world) it anchored at."""
+    c = walk.ctl
+    walk.gait = "auto" if c.config.ts4_gait == "auto" else Gait(c.config.ts4_gait)
+    walk.map = RelativePoseMap(1.0, 1.0)
+    assert hand is not None
+    M = c.kin.placement(c.frames.base)
+    walk.map.anchor(hand, M.translation, M.rotation, M.rotation)
+    walk.hand = hand
+    walk.settled = 0
+    walk._failures = 0
+    return M
+
+
 class GaitWalk(Strategy):
     """TS4 with a periodic gait (``TeleopConfig.ts4_gait`` = a Gait name or "auto").
 
@@ -262,16 +278,8 @@ class GaitWalk(Strategy):
     SETTLE_TICKS = 50
 
     def enter(self, hand: HandPose | None) -> None:
-        c = self.ctl
-        c.kinematic_walker().reset(c.q)
-        self.gait: Gait | str = "auto" if c.config.ts4_gait == "auto" else Gait(c.config.ts4_gait)
-        self.map = RelativePoseMap(1.0, 1.0)
-        assert hand is not None
-        M = c.kin.placement(c.frames.base)
-        self.map.anchor(hand, M.translation, M.rotation, M.rotation)
-        self.hand = hand
-        self.settled = 0
-        self._failures = 0
+        self.ctl.kinematic_walker().reset(self.ctl.q)
+        anchor_walk(self, hand)
 
     @property
     def busy(self) -> bool:

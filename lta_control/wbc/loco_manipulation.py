@@ -109,10 +109,7 @@ class LocoManipulationWbc:
         if len(ik.tasks) != 2 or not (with_collision or not cons):  # composed otherwise: the whole QP
             return self.solve_whole(q, q_ref_legs, dq_legs, p_ref, R_cmd)
         kin = self.kin
-        kin.update(q, com=False)  # no CoM task or constraint here (§6.2.2)
-        self.leg_task.q_ref = q_ref_legs
-        self.leg_task.dq = dq_legs
-        self.ee_task.set_target(p_ref, R_cmd)
+        self._set_targets(q, q_ref_legs, dq_legs, p_ref, R_cmd)
         lo, hi = self._lo, self._hi
         ik._joint_bounds_into(kin.q, lo, hi)
         dq = np.zeros(kin.nv)
@@ -151,6 +148,15 @@ class LocoManipulationWbc:
         ik.last_dq = dq
         return dq
 
+    def _set_targets(
+        self, q: np.ndarray, q_ref_legs: np.ndarray, dq_legs: np.ndarray, p_ref: np.ndarray, R_cmd: np.ndarray
+    ) -> None:
+        """Kinematics at ``q`` and this tick's targets, for either form of the solve."""
+        self.kin.update(q, com=False)  # no CoM task or constraint here (§6.2.2)
+        self.leg_task.q_ref = q_ref_legs
+        self.leg_task.dq = dq_legs
+        self.ee_task.set_target(p_ref, R_cmd)
+
     def _collision_near(self, kin: KinematicModel) -> bool:
         """Whether the EE is inside the collision constraint's influence distance (its row
         is then built); beyond, the row is unbounded, and only its state is updated here."""
@@ -174,10 +180,7 @@ class LocoManipulationWbc:
     ) -> np.ndarray:
         """:meth:`solve` as one QP over every q̇ (the library's generic assembly): the
         reference the separable form is tested against."""
-        self.kin.update(q, com=False)
-        self.leg_task.q_ref = q_ref_legs
-        self.leg_task.dq = dq_legs
-        self.ee_task.set_target(p_ref, R_cmd)
+        self._set_targets(q, q_ref_legs, dq_legs, p_ref, R_cmd)
         try:
             return self.ik.solve()
         except InfeasibleQPError:
