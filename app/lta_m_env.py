@@ -2,8 +2,17 @@
 
 Each of ``num_envs`` environments is the full deployment stack of ``app/lta_m_rollout``:
 MuJoCo (1 kHz PD) → Table 5.3 sensor noise → state estimator → ``LtaMController``
-(BGS → [action] → Kalman → loco WBC). One env step is one 500 Hz control tick, as
-deployed (the thesis trained at 100 Hz; here the policy runs at the rate it is used).
+(BGS → [action] → Kalman → loco WBC) at 500 Hz. One env step is ``decimation`` (5)
+control ticks with π_LM's action held: the thesis trained π_LM "with a training
+frequency of 100 Hz" (§6.2.3) and deploys it at 500 Hz (its observation holds no past
+action, so the rate can change). Table 5.2's γ = 0.99 is per policy step: at 100 Hz it
+is a ~1 s horizon; stepped at 500 Hz (earlier runs here) it was 0.2 s, shorter than a
+fall takes to develop.
+
+The reward of a step is dt · Σ r_LM over its ticks (the integral of eq 6.19 over the
+step, legged_gym's convention). r_LM is O(10-40) a tick; unscaled, returns were O(1e3-1e4)
+and the critic (Adam, lr 1e-4, gradient norm 1) could not grow its output that far: the
+value loss stayed at 1e5-1e7 for every 300-iteration run, so advantages were noise.
 
 Observation groups: ``policy`` = normalised o_LM (the shipped policy's fixed normaliser);
 ``critic`` = the same plus privileged truth (base velocity in the base-yaw frame, base
@@ -57,6 +66,7 @@ class EnvConfig:
     weights: RewardWeights = field(default_factory=RewardWeights)
     v_max: float = 1.5
     wz_max: float = 1.0
+    decimation: int = 5  # control ticks per policy step (100 Hz training, §6.2.3)
 
 
 class _One:
@@ -233,7 +243,7 @@ class LtaMVecEnv(VecEnv):
         self.device = "cpu"
         self.envs = [_One(cfg, shell, cfg.seed * 100_003 + i) for i in range(cfg.num_envs)]
         self.num_actions = self.envs[0].ctl.actions.dim
-        self.max_episode_length = round(cfg.episode_s / cfg.dt)
+        self.max_episode_length = round(cfg.episode_s / cfg.dt / cfg.decimation)
         self.episode_length_buf = torch.zeros(cfg.num_envs, dtype=torch.long)
         self._obs = np.stack([e.reset() for e in self.envs])
         self._priv = np.stack([e.privileged() for e in self.envs])
@@ -256,11 +266,16 @@ class LtaMVecEnv(VecEnv):
         n = self.num_envs
         rew, done, tout = np.zeros(n), np.zeros(n, bool), np.zeros(n, bool)
         sums: dict[str, float] = {}
+        dt, dec = self.cfg.dt, self.cfg.decimation
         for i, e in enumerate(self.envs):
-            obs, r, fell, timeout, terms = e.step(a[i])
-            rew[i], done[i], tout[i] = r, fell or timeout, timeout
-            for k, v in terms.items():
-                sums[k] = sums.get(k, 0.0) + v / n
+            for _ in range(dec):
+                obs, r, fell, timeout, terms = e.step(a[i])
+                rew[i] += dt * r
+                for k, v in terms.items():
+                    sums[k] = sums.get(k, 0.0) + v / (n * dec)
+                if fell or timeout:
+                    break
+            done[i], tout[i] = fell or timeout, timeout
             self.episode_length_buf[i] += 1
             if done[i]:
                 obs = e.reset()

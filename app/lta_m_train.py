@@ -51,6 +51,7 @@ class TrainConfig:
     bc_epochs: int = 30
     episode_s: float = 10.0
     device: str = "cpu"  # cpu | cuda (under torchrun: cuda:LOCAL_RANK)
+    critic_warmup: int | None = None  # None: 20 updates for a warm-started actor, else 0
 
 
 def _start_policy(cfg: TrainConfig) -> tuple[MlpPolicy, bool]:
@@ -132,10 +133,30 @@ def train(cfg: TrainConfig) -> dict:
         load_into(runner.alg.actor.mlp, shell)
     losses: list[dict] = []
     update = runner.alg.update
+    warmup = cfg.critic_warmup if cfg.critic_warmup is not None else (20 if warm else 0)
+    if cfg.resume and ckpts:
+        warmup = 0
+    lr0 = runner.alg.learning_rate
 
     def logged_update():
-        out = update()
-        losses.append({k: float(v) for k, v in out.items()})
+        # A warm-started actor beside a random critic: the first updates' advantages are the
+        # critic's noise, and PPO spends them unlearning the actor. So the first ``warmup``
+        # updates fit the critic alone (the actor's parameters frozen); the adaptive schedule
+        # reads KL = 0 then and would raise the learning rate, so it is reset after each.
+        frozen = len(losses) < warmup
+        if frozen:
+            for prm in runner.alg.actor.parameters():
+                prm.requires_grad_(False)
+        try:
+            out = update()
+        finally:
+            if frozen:
+                for prm in runner.alg.actor.parameters():
+                    prm.requires_grad_(True)
+                runner.alg.learning_rate = lr0
+                for g in runner.alg.optimizer.param_groups:
+                    g["lr"] = lr0
+        losses.append({k: float(v) for k, v in out.items()} | {"actor_frozen": float(frozen)})
         return out
 
     runner.alg.update = logged_update  # type: ignore[method-assign]
@@ -149,6 +170,8 @@ def train(cfg: TrainConfig) -> dict:
         "envs": cfg.envs,
         "steps_per_env": cfg.steps_per_env,
         "seed": cfg.seed,
+        "critic_warmup": warmup,
+        "decimation": env.cfg.decimation,
         "wall_s": round(wall, 1),
     }
     if world > 1:
@@ -183,6 +206,7 @@ def cmd_train(args) -> int:
             resume=args.resume,
             bc_data=tuple(args.bc_data or ()),
             device=args.device,
+            critic_warmup=args.critic_warmup,
         )
     )
     print(json.dumps({k: v for k, v in s.items() if k in ("sha256", "wall_s", "env_steps")}, indent=1))

@@ -22,6 +22,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=Path("out/runs/lta_m"))
     p.add_argument("--resume", action="store_true")
     p.add_argument(
+        "--critic-warmup",
+        type=int,
+        default=None,
+        help="first N PPO updates fit the critic only (default: 20 for a warm-started actor, 0 from scratch)",
+    )
+    p.add_argument(
         "--device",
         default="cpu",
         choices=("cpu", "cuda"),

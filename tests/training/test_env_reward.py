@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+import torch
 
 from app.lta_m_env import EnvConfig, _One
 from app.lta_m_evaluate import SHIPPED
@@ -36,3 +37,30 @@ def test_foot_term_uses_the_feet_of_this_tick() -> None:
             assert abs(terms["f"] - expect) < 1e-9
             checked += 1
     assert checked == 8
+
+
+def test_one_env_step_is_five_ticks_with_the_action_held() -> None:
+    """The vectorised env trains at 100 Hz (§6.2.3): one step holds the action for
+    ``decimation`` 500 Hz ticks and its reward is dt · Σ r_LM over them. A twin
+    environment stepped tick by tick with the same seed gives the same reward and state."""
+    pol = MlpPolicy.load(SHIPPED)
+    from app.lta_m_env import LtaMVecEnv
+
+    cfg = EnvConfig(num_envs=1, seed=2)
+    venv = LtaMVecEnv(cfg, pol)
+    twin = _One(cfg, pol, seed=cfg.seed * 100_003)
+    o = twin.reset()
+    np.testing.assert_array_equal(o, venv._obs[0])
+    y = np.zeros((1, venv.num_actions))
+    a = pol.act_offset + pol.act_scale * y[0]
+    for _ in range(3):
+        _, rew, done, _ = venv.step(torch.as_tensor(y, dtype=torch.float32))
+        expect = 0.0
+        for _ in range(cfg.decimation):
+            o, r, fell, _, _ = twin.step(a.copy())
+            expect += cfg.dt * r
+        assert not fell and not bool(done[0])
+        assert abs(float(rew[0]) - expect) < 1e-5 * max(1.0, abs(expect))
+        np.testing.assert_allclose(venv._obs[0], o, rtol=0, atol=1e-12)
+    assert venv.envs[0].k == 3 * cfg.decimation
+    assert venv.max_episode_length == round(cfg.episode_s / cfg.dt / cfg.decimation)

@@ -44,3 +44,26 @@ def test_ppo_smoke_losses_finite_and_export_matches(tmp_path: Path, monkeypatch)
     with torch.inference_mode():
         yj = jit(obs_td["policy"]).double().numpy()
     np.testing.assert_allclose(yj, y, atol=1e-5)
+
+
+def test_critic_warmup_leaves_the_actor_as_loaded(tmp_path: Path) -> None:
+    """``critic_warmup`` updates fit the critic alone: after them the actor's layers are the
+    warm start's exactly, the critic got gradients, and the learning rate is the initial one
+    (the adaptive schedule sees KL = 0 meanwhile and would have raised it)."""
+    shell = random_policy(93, 15, seed=4)
+    shell.obs_std[:] = 10.0
+    shell.act_scale[:] = 0.05
+    path = tmp_path / "init.npz"
+    shell.save(path)
+    cfg = TrainConfig(
+        out=tmp_path / "run", init=str(path), iterations=2, envs=2, steps_per_env=4, critic_warmup=2
+    )
+    s = train(cfg)
+    assert [row["actor_frozen"] for row in s["losses"]] == [1.0, 1.0]
+    alg = s["runner"].alg
+    exported = MlpPolicy.load(tmp_path / "run" / "policy.npz", obs_dim=93, act_dim=15)
+    for W, W0 in zip(exported.weights, shell.weights, strict=True):
+        np.testing.assert_array_equal(W.astype(np.float32), W0.astype(np.float32))
+    assert alg.learning_rate == 1e-4  # the fine-tune rate (ppo_config)
+    assert any(p.grad is not None for p in alg.critic.parameters())
+    assert all(p.requires_grad for p in alg.actor.parameters())
