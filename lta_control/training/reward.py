@@ -4,11 +4,12 @@
 w_η = −1.5, w_v = 15, w_f = −10, w_stab = −5, w_e = 15 and ψ(x) = 1 − tanh(x²).
 
 * r_η (6.21)   = k_jerk‖q̈‖² + k_τ‖τ‖² + ‖q*_t − q*_{t−1}‖ + ‖Δp_t − Δp_{t−1}‖
-* r_v (5.7)    = ψ(‖v_B − v_B^cmd‖²), v_B = [v_x, v_y, ω_z] (base-yaw frame)
+* r_v (5.7)    = ψ(‖v_B − v_B^cmd‖ / σ_v), v_B = [v_x, v_y, ω_z] (base-yaw frame)
 * r_f (5.8)    = |c_err| + Σ_i ‖p_i − p_i^ref‖²
 * r_stab (5.9) = Σ_stance ‖ṗ_i‖² + ‖ω_xy‖² + (1 − ψ(‖αR_B − αR_B^des‖²))
                  − ψ((z_B − z_nom)²) + ‖q_hip‖²
-* r_e (6.20)   = ψ(‖p_EE − p_cmd‖²) + ψ(‖θ_EE − θ_cmd‖²) (world; θ error as the log map)
+* r_e (6.20)   = ψ(‖p_EE − p_cmd‖ / σ_p) + ψ(‖θ_EE − θ_cmd‖ / σ_θ) (world; θ error as the
+  log map)
 
 Choices where the thesis is vague (say so, never hide it):
 
@@ -17,6 +18,16 @@ Choices where the thesis is vague (say so, never hide it):
 * eq 5.9 writes ``+ψ(‖αR_B − αR_B^des‖²)`` with w_stab < 0, which would *penalise* a level
   base (ψ is 1 at zero error); the orientation term is taken as the error ``1 − ψ``.
 * q_hip is measured from the home hip angles (zero hip angle is the home pose on B1).
+* The tracking kernels. Eqs 5.7 and 6.20 write ψ(‖e‖²) with ψ(x) = 1 − tanh(x²), which
+  is 1 − tanh(‖e‖⁴) in SI units: flat where the errors of Table 6.1 live (r_e moves by
+  1e-4 between 0 and 0.1 m, by 0.8 % at 0.3 m; r_v by 0.8 % at 0.3 m/s). PPO then had no
+  reason to track: fine-tuning from the BC policy, the EE error in Table 6.1's constant
+  run grew from 0.12 to 0.27 m within 200 iterations while the return rose. Here ψ takes
+  the error norm over a scale, ψ(‖e‖/σ) = 1 − tanh(‖e‖²/σ²) (a Gaussian-like kernel,
+  slope ∝ e near zero): σ_v = 0.5 m/s, σ_p = 0.15 m, σ_θ = 0.5 rad (≈ 4× the thesis'
+  errors). ``literal_psi=True`` restores the thesis' form (every PPO run before this
+  change used it). The stability term's ψ(‖αR_B − αR_B^des‖²) and ψ((z_B − z_nom)²)
+  stay as written.
 """
 
 from __future__ import annotations
@@ -40,6 +51,10 @@ class RewardWeights:
     w_e: float = 15.0
     k_jerk: float = 1e-7
     k_tau: float = 1e-5
+    sigma_v: float = 0.5  # m/s (rad/s for ω_z)
+    sigma_p: float = 0.15  # m
+    sigma_theta: float = 0.5  # rad
+    literal_psi: bool = False  # True: ψ(‖e‖²) as eqs 5.7 / 6.20 are written (module docstring)
 
 
 @dataclass
@@ -79,7 +94,15 @@ def reward_terms(x: RewardInputs, w: RewardWeights) -> dict[str, float]:
         + float(np.linalg.norm(x.dp_ref - x.dp_ref_prev))
     )
     dv = x.v_b - x.v_cmd
-    r_v = float(psi(dv @ dv))
+    dp = x.p_ee - x.p_cmd
+    if w.literal_psi:
+        r_v = float(psi(dv @ dv))
+        r_e = float(psi(dp @ dp)) + float(psi(x.rot_err @ x.rot_err))
+    else:
+        r_v = float(psi(np.sqrt(dv @ dv) / w.sigma_v))
+        r_e = float(psi(np.sqrt(dp @ dp) / w.sigma_p)) + float(
+            psi(np.sqrt(x.rot_err @ x.rot_err) / w.sigma_theta)
+        )
     c_err = np.count_nonzero(np.asarray(x.contact, bool) != np.asarray(x.c_ref, bool))
     r_f = float(c_err) + float(np.sum(np.square(x.p_feet - x.p_feet_ref)))
     stance = np.asarray(x.c_ref, bool)
@@ -92,8 +115,6 @@ def reward_terms(x: RewardInputs, w: RewardWeights) -> dict[str, float]:
         - float(psi(dz * dz))
         + float(x.q_hip @ x.q_hip)
     )
-    dp = x.p_ee - x.p_cmd
-    r_e = float(psi(dp @ dp)) + float(psi(x.rot_err @ x.rot_err))
     return {"eta": r_eta, "v": r_v, "f": r_f, "stab": r_stab, "e": r_e}
 
 

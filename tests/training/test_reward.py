@@ -66,8 +66,12 @@ def test_efficiency_term() -> None:
 
 def test_velocity_term() -> None:
     x = _perfect()
-    x.v_b = np.array([0.5 + 0.6, 0.8, 0.1])  # ‖Δv‖² = 1.0
-    assert reward_terms(x, W)["v"] == pytest.approx(1 - math.tanh(1.0))
+    x.v_b = np.array([0.5 + 0.6, 0.8, 0.1])  # ‖Δv‖ = 1.0
+    assert reward_terms(x, W)["v"] == pytest.approx(1 - math.tanh((1.0 / W.sigma_v) ** 2))
+    literal = RewardWeights(literal_psi=True)  # eq 5.7 as written: ψ(‖Δv‖²)
+    assert reward_terms(x, literal)["v"] == pytest.approx(1 - math.tanh(1.0))
+    x.v_b = np.array([0.5 + 0.3, 0.0, 0.0])  # ‖Δv‖ = 0.3 m/s: the scaled kernel sees it
+    assert reward_terms(x, W)["v"] < 0.75 < 0.99 < reward_terms(x, literal)["v"]
 
 
 def test_gait_term() -> None:
@@ -92,8 +96,11 @@ def test_stability_term() -> None:
 
 def test_ee_term() -> None:
     x = _perfect()
-    x.p_ee = x.p_ee + np.array([0.3, 0.4, 0.0])  # ‖Δp‖² = 0.25
-    x.rot_err = np.array([0.0, 0.0, 1.0])  # ‖Δθ‖² = 1
+    x.p_ee = x.p_ee + np.array([0.3, 0.4, 0.0])  # ‖Δp‖ = 0.5
+    x.rot_err = np.array([0.0, 0.0, 1.0])  # ‖Δθ‖ = 1
     t = reward_terms(x, W)
-    assert t["e"] == pytest.approx((1 - math.tanh(0.0625)) + (1 - math.tanh(1.0)))
+    expect = (1 - math.tanh((0.5 / 0.15) ** 2)) + (1 - math.tanh((1.0 / 0.5) ** 2))
+    assert t["e"] == pytest.approx(expect)
+    tl = reward_terms(x, RewardWeights(literal_psi=True))
+    assert tl["e"] == pytest.approx((1 - math.tanh(0.0625)) + (1 - math.tanh(1.0)))
     assert total_reward(t, W) < total_reward(reward_terms(_perfect(), W), W)
