@@ -3,8 +3,7 @@
 Same solver and library as the teleoperation configuration (``solver.WholeBodyIK``), other
 tasks: an EE Cartesian task with a log-map orientation error (eq 6.14), a joint-tracking
 task on the policy's leg references (eq 6.15), the base-EE collision constraint (eq 6.16),
-and the solver's joint velocity and position bounds (eqs 6.11-6.12), plus a weak arm
-posture task of ours (``LocoWbcConfig.arm_posture_weight``: why there). No halt, no CoM task,
+and the solver's joint velocity and position bounds (eqs 6.11-6.12). No halt, no CoM task,
 no CoM polygon (§6.2.2: the legs follow the policy's joint references; running has flight
 phases).
 
@@ -18,8 +17,8 @@ With the base locked the QP separates, and :meth:`LocoManipulationWbc.solve` sol
 its two parts: no EE or collision row has a leg column (the legs are not on the base → EE
 chain) and the base's columns are fixed at zero, so the legs see only their own unit
 diagonal (eq 6.15) and box bounds — their optimum is the clipped desired rate — and the
-rest is a QP over the arm's joints alone (the EE rows, the arm posture's diagonal, the
-collision row when it is active, the arm's bounds). Same optimum as the whole QP (:meth:`solve_whole`, checked
+rest is a QP over the arm's joints alone (the EE rows, the collision row when it is
+active, the arm's bounds). Same optimum as the whole QP (:meth:`solve_whole`, checked
 against it in the tests), at a fraction of its assembly cost (bench/lta_m_tick.py).
 """
 
@@ -36,7 +35,7 @@ from lta_control.wbc.constraints import CollisionConstraint
 from lta_control.wbc.errors import InfeasibleQPError
 from lta_control.wbc.kinematics import KinematicModel
 from lta_control.wbc.solver import JointLimits, WholeBodyIK
-from lta_control.wbc.tasks import CartesianLogTask, JointTrackingTask, PostureTask
+from lta_control.wbc.tasks import CartesianLogTask, JointTrackingTask
 from robots.description import FOOT_ORDER
 
 
@@ -58,17 +57,6 @@ class LocoWbcConfig:
     #: 0.06 rad of orientation (measured at the home EE); 0.2 keeps the position exact and
     #: the orientation as close as the wrist allows.
     rot_weight: float = 0.2
-    #: A weak arm posture task toward home (weight w, gain K 1/s; w² = 0.02 against the EE
-    #: rows' JᵀJ of ~0.1-0.5). The thesis has none. Table 6.1's targets leave the arm's
-    #: reach and pass near joint 1's axis; without it the arm drifts into configurations
-    #: hugging its limits between them. Measured, the kinematic walker over seeds 0-2 (its
-    #: flat-ground runs do not fall, so they compare): p_err 0.105 / 0.111 m (constant /
-    #: sinusoidal, flat) with the workspace clamp alone, 0.103 / 0.099 m with this task;
-    #: θ_err 0.208 / 0.233 → 0.206 / 0.217 rad. It does not free an arm already caught in
-    #: a limit-bound local minimum (tested up to w = 0.5). Its cost where the target is
-    #: reachable: ≤ 2 mm at the tests' targets about the nominal EE (w = 0.22 gave 3 mm).
-    arm_posture_weight: float = 0.14
-    arm_posture_gain: float = 2.0
 
 
 class LocoManipulationWbc:
@@ -85,11 +73,6 @@ class LocoManipulationWbc:
             CartesianLogTask(kin, d.ee_frame, c.kp_cart, c.kd_cart, c.dt, rot_weight=c.rot_weight)
         )
         self.leg_task = self.ik.add_task(JointTrackingTask(kin, self.leg_v, c.kp_joint, c.kd_joint, c.dt))
-        self.posture = self.ik.add_task(
-            PostureTask(
-                kin, frames.home_q(), c.arm_posture_weight, c.arm_posture_gain, "arm_posture", frames.arm_iv
-            )
-        )
         self.collision = self.ik.add_constraint(
             CollisionConstraint(kin, d.base_frame, d.ee_frame, c.d_influence, c.d_security, c.collision_xi)
         )
@@ -108,10 +91,6 @@ class LocoManipulationWbc:
         self._sense_box = np.zeros(self._n_arm, dtype=np.int32)
         self._sense_row = np.zeros(self._n_arm + 1, dtype=np.int32)
         self._no_rows = np.zeros((0, self._n_arm))
-        # the posture's joints as positions within the arm's columns, and their q indices
-        arm_cols = np.arange(nv)[self.arm_v]
-        self._post_cols = np.searchsorted(arm_cols, frames.arm_iv)
-        self._post_iq = frames.arm_iv + 1
 
     def solve(
         self,
@@ -127,7 +106,7 @@ class LocoManipulationWbc:
         ik = self.ik
         cons = ik.constraints
         with_collision = len(cons) == 1 and cons[0] is self.collision
-        if len(ik.tasks) != 3 or not (with_collision or not cons):  # composed otherwise: the whole QP
+        if len(ik.tasks) != 2 or not (with_collision or not cons):  # composed otherwise: the whole QP
             return self.solve_whole(q, q_ref_legs, dq_legs, p_ref, R_cmd)
         kin = self.kin
         self._set_targets(q, q_ref_legs, dq_legs, p_ref, R_cmd)
@@ -149,10 +128,6 @@ class LocoManipulationWbc:
         H = Ja.T @ Ja
         H += self._eps_arm
         f = -(b @ Ja)
-        post, pc = self.posture, self._post_cols
-        w2 = post.weight * post.weight
-        H[pc, pc] += w2
-        f[pc] -= w2 * post.gain * (post.q_ref[self._post_iq] - kin.q[self._post_iq])
         blo, bhi = lo[self._arm_b], hi[self._arm_b]
         if with_collision and self._collision_near(kin):
             C, c_lo, c_hi = self.collision.rows(kin, ik.dt)

@@ -302,24 +302,6 @@ def test_posture_task_rows(kin, frames, seed):
     assert np.allclose(b, 3.0 * 2.0 * (q_ref[7:] - q[7:]), atol=1e-12)
 
 
-@pytest.mark.parametrize("seed", SEEDS[:2])
-def test_posture_task_on_a_subset_of_joints(kin, frames, seed):
-    """``joints_v`` (the arm's): rows match finite differences of those joints' errors,
-    and ``accumulate`` adds exactly AᵀA and −Aᵀb (nothing on the other joints)."""
-    rng, q, v = setup(kin, frames, seed)
-    q_ref = random_q(kin, frames, rng)
-    iv = frames.arm_iv
-    task = PostureTask(kin, q_ref, weight=0.5, gain=2.0, joints_v=iv)
-    A, b = task.rows(kin)
-    assert A.shape == (len(iv), kin.nv)
-    err = lambda k: q_ref[iv + 1] - k.q[iv + 1]  # noqa: E731
-    assert_close(A @ v, -0.5 * central_diff(kin, q, v, err))
-    H, f = np.zeros((kin.nv, kin.nv)), np.zeros(kin.nv)
-    task.accumulate(kin, H, f)
-    np.testing.assert_allclose(H, A.T @ A, atol=1e-12)
-    np.testing.assert_allclose(f, -(A.T @ b), atol=1e-12)
-
-
 # -- HaltConstraint (eqs 3.3, 3.12) ------------------------------------------------------------
 
 

@@ -1,5 +1,4 @@
-"""Joints toward a posture: every actuated joint (TS5's home), or a subset (the loco WBC's
-arm regulariser)."""
+"""Every joint toward a posture (TS5's home)."""
 
 from __future__ import annotations
 
@@ -10,38 +9,28 @@ from lta_control.wbc.tasks.task import Task
 
 
 class PostureTask(Task):
-    """Drive actuated joints toward ``q_ref`` (rad, pinocchio q order) with gain K (1/s);
-    used by TS5 (home). ``joints_v``: the q̇ indices it acts on (default: every actuated
-    joint, 6..nv); the model's revolute joints have q index = q̇ index + 1."""
+    """Drive actuated joints toward ``q_ref`` (rad) with gain K (1/s); used by TS5 (home)."""
 
     structured = True
 
     def __init__(
-        self,
-        kin: KinematicModel,
-        q_ref: np.ndarray,
-        weight: float,
-        gain: float,
-        name: str = "posture",
-        joints_v: np.ndarray | None = None,
+        self, kin: KinematicModel, q_ref: np.ndarray, weight: float, gain: float, name: str = "posture"
     ):
         self.name = name
         self.weight = float(weight)
         self.gain = float(gain)
         self.q_ref = np.asarray(q_ref, dtype=float)
-        iv = np.arange(6, kin.nv) if joints_v is None else np.asarray(joints_v, dtype=int)
-        self.joints_v = iv
-        self._iq = iv + 1
-        self._S = np.zeros((len(iv), kin.nv))
-        self._S[np.arange(len(iv)), iv] = 1.0
+        n = kin.nv - 6
+        self._S = np.zeros((n, kin.nv))
+        self._S[:, 6:] = np.eye(n)
         self._S.setflags(write=False)
 
     def rows(self, kin: KinematicModel) -> tuple[np.ndarray, np.ndarray]:
-        err = self.q_ref[self._iq] - kin.q[self._iq]
+        err = self.q_ref[7:] - kin.q[7:]
         return self._S * self.weight, self.gain * err * self.weight
 
     def accumulate(self, kin: KinematicModel, H: np.ndarray, f: np.ndarray) -> None:
         w2 = self.weight * self.weight
-        iv = self.joints_v
-        H[iv, iv] += w2
-        f[iv] -= w2 * self.gain * (self.q_ref[self._iq] - kin.q[self._iq])
+        n = H.shape[0]
+        H.flat[6 * n + 6 :: n + 1] += w2
+        f[6:] -= w2 * self.gain * (self.q_ref[7:] - kin.q[7:])
