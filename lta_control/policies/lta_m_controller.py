@@ -37,7 +37,6 @@ from lta_control.gait.scheduler import (
     VelocityCommand,
 )
 from lta_control.model.robot_frames import RobotFrames
-from lta_control.policies.arm_workspace import ArmWorkspace
 from lta_control.policies.ee_command import ee_position_world, ee_target_world, rot_z
 from lta_control.policies.ee_reference_filter import EeReferenceFilter, ReferenceFilterConfig
 from lta_control.policies.lta_m_layout import (
@@ -72,9 +71,6 @@ class LtaMConfig:
     max_dp_ref: float = 0.1  # m: |Δp_ref| per axis is clipped to this
     pointing_origin: tuple[float, float, float] = (0.0, 0.0, 0.64)  # base-yaw frame, m (ee_command)
     scheduler: dict = field(default_factory=dict)  # SchedulerConfig overrides
-    reach_margin: float | None = (
-        0.95  # EE targets clamped into this x the arm's reach (arm_workspace); None: off
-    )
 
 
 @dataclass
@@ -132,7 +128,6 @@ class LtaMController:
         self.q_home = f.home_q()
         self.sched_config = bgs_for(self.kin, f, self.q_home, dt=cfg.dt, **cfg.scheduler)
         self.kalman = EeReferenceFilter(cfg.kalman)
-        self.workspace = ArmWorkspace(self.kin, f, cfg.reach_margin) if cfg.reach_margin is not None else None
         kp, kd = f.kp.copy(), f.kd.copy()
         g = cfg.gains
         kp[self.leg_joints], kd[self.leg_joints] = g.leg_kp, g.leg_kd
@@ -242,10 +237,8 @@ class LtaMController:
         lim = self.config.max_dp_ref
         dp = np.minimum(np.maximum(action[a.dp_ref], -lim), lim)  # np.clip's call costs 3x
         p_filt = self.kalman.update(self.p_cmd + dp)
-        R, yaw = self._base_rotation(est)
+        _, yaw = self._base_rotation(est)
         p_w = ee_position_world(p_filt, est.position, yaw)
-        if self.workspace is not None:
-            self.workspace.clamp(p_w, est.position, R)
         if self.theta_cmd is None:
             self.p_cmd_world, R_cmd = ee_target_world(
                 self.p_cmd, est.position, yaw, origin=self.config.pointing_origin
