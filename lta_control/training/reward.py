@@ -20,14 +20,14 @@ Choices where the thesis is vague (say so, never hide it):
 * q_hip is measured from the home hip angles (zero hip angle is the home pose on B1).
 * The tracking kernels. Eqs 5.7 and 6.20 write ψ(‖e‖²) with ψ(x) = 1 − tanh(x²), which
   is 1 − tanh(‖e‖⁴) in SI units: flat where the errors of Table 6.1 live (r_e moves by
-  1e-4 between 0 and 0.1 m, by 0.8 % at 0.3 m; r_v by 0.8 % at 0.3 m/s). PPO then had no
-  reason to track: fine-tuning from the BC policy, the EE error in Table 6.1's constant
-  run grew from 0.12 to 0.27 m within 200 iterations while the return rose. Here ψ takes
-  the error norm over a scale, ψ(‖e‖/σ) = 1 − tanh(‖e‖²/σ²) (a Gaussian-like kernel,
-  slope ∝ e near zero): σ_v = 0.5 m/s, σ_p = 0.15 m, σ_θ = 0.5 rad (≈ 4× the thesis'
-  errors). ``literal_psi=True`` restores the thesis' form (every PPO run before this
-  change used it). The stability term's ψ(‖αR_B − αR_B^des‖²) and ψ((z_B − z_nom)²)
-  stay as written.
+  1e-4 between 0 and 0.1 m, by 0.8 % at 0.3 m; r_v by 0.8 % at 0.3 m/s), so the terms
+  barely grade a policy by its tracking. Here ψ takes the error norm over a scale,
+  ψ(‖e‖/σ) = 1 − tanh(‖e‖²/σ²) (a Gaussian-like kernel, slope ∝ e near zero):
+  σ_v = 0.5 m/s, σ_p = 0.15 m, σ_θ = 0.5 rad (≈ 4× the thesis' errors).
+  ``literal_psi=True`` restores the thesis' form (every PPO run before this change used
+  it). The stability term's ψ(‖αR_B − αR_B^des‖²) and ψ((z_B − z_nom)²) stay as written.
+  Measured with it (3 Table 6.1 seeds, PPO fine-tunes of the shipped policy): θ_err
+  0.19-0.22 rad against the shipped 0.23-0.26, v_B_err and falls worse (see the notes).
 """
 
 from __future__ import annotations
