@@ -6,7 +6,9 @@ then PPO-fine-tune it. ``--init scratch``: PPO from random layers (the shipped p
 normaliser). ``--init PATH``: start from that policy file. Writes under ``--out``:
 TensorBoard event files, rsl_rl checkpoints ``model_N.pt`` (``--resume`` continues from
 the newest), the TorchScript export ``policy.pt``, and the numpy ``policy.npz`` the
-controller loads, with ``curve.json``. rsl_rl prints per-iteration progress with an ETA.
+controller loads, with ``curve.json``; ``init_policy.npz`` is the start (its normaliser is
+the run's). rsl_rl prints per-iteration progress with an ETA. ``--export RUN/model_N.pt``
+writes that checkpoint's actor as ``RUN/policy_N.npz`` (to evaluate a run part-way).
 
 Scale-out: ``--device cuda`` trains on a GPU (rsl_rl on CUDA); several processes train one
 policy under ``torchrun --nproc_per_node N -m app.cli train ...`` (rsl_rl's multi-GPU mode:
@@ -123,6 +125,8 @@ def train(cfg: TrainConfig) -> dict:
     torch.manual_seed(cfg.seed)  # the same initial layers on every rank (rank 0's win anyway)
     cfg.out.mkdir(parents=True, exist_ok=True)
     shell, warm = _start_policy(cfg)
+    if rank == 0:
+        shell.save(cfg.out / "init_policy.npz")
     env = LtaMVecEnv(EnvConfig(num_envs=cfg.envs, seed=cfg.seed + rank, episode_s=cfg.episode_s), shell)
     rcfg = ppo_config(cfg.steps_per_env, fine_tune=warm)
     runner = _runner_class()(env, rcfg, log_dir=str(cfg.out), device=device)
@@ -191,10 +195,36 @@ def train(cfg: TrainConfig) -> dict:
     return summary
 
 
+def export_checkpoint(ckpt: Path) -> tuple[Path, str]:
+    """An rsl_rl checkpoint's actor as a numpy policy file beside it (``policy_N.npz``),
+    with the normaliser of the run's ``init_policy.npz``; returns (path, sha256)."""
+    from lta_control.training.torch_policy import make_mlp, to_numpy_policy
+
+    init = ckpt.parent / "init_policy.npz"
+    if not init.is_file():
+        raise FileNotFoundError(f"{init}: missing (the run's start policy, written by train)")
+    shell = MlpPolicy.load(init)
+    state = torch.load(ckpt, map_location="cpu", weights_only=False)
+    net = make_mlp(shell.obs_dim, shell.act_dim)
+    net.load_state_dict({k[4:]: v for k, v in state["actor_state_dict"].items() if k.startswith("mlp.")})
+    it = int(state.get("iter", ckpt.stem.split("_")[-1]))
+    pol = to_numpy_policy(net, shell, {**shell.meta, "ppo_checkpoint": {"file": ckpt.name, "iteration": it}})
+    out = ckpt.parent / f"policy_{it}.npz"
+    return out, pol.save(out)
+
+
 def cmd_train(args) -> int:
     if args.policy != "lta-m":
         print(f"lta-console train: --policy {args.policy!r}: only lta-m")
         return 2
+    if args.export is not None:
+        try:
+            path, sha = export_checkpoint(args.export)
+        except (OSError, KeyError, RuntimeError, ValueError) as exc:
+            print(f"lta-console train --export {args.export}: {exc}")
+            return 2
+        print(json.dumps({"policy": str(path), "sha256": sha}))
+        return 0
     s = train(
         TrainConfig(
             out=args.out,

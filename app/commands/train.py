@@ -33,6 +33,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         choices=("cpu", "cuda"),
         help="under torchrun: one rank per CPU process or GPU",
     )
+    p.add_argument(
+        "--export",
+        type=Path,
+        default=None,
+        metavar="RUN/model_N.pt",
+        help="write that checkpoint's actor as RUN/policy_N.npz and exit (no training)",
+    )
     p.add_argument("--bc-data", type=Path, nargs="*", help="imitation data .npz (app.lta_m_imitation)")
 
 

@@ -7,9 +7,10 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 import torch
 
-from app.lta_m_train import TrainConfig, train
+from app.lta_m_train import TrainConfig, export_checkpoint, train
 from lta_control.policies.mlp_policy import MlpPolicy, random_policy
 
 
@@ -44,6 +45,17 @@ def test_ppo_smoke_losses_finite_and_export_matches(tmp_path: Path, monkeypatch)
     with torch.inference_mode():
         yj = jit(obs_td["policy"]).double().numpy()
     np.testing.assert_allclose(yj, y, atol=1e-5)
+    # --export: the last checkpoint's actor is the exported policy, layer for layer
+    last = max((tmp_path / "run").glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
+    out, sha = export_checkpoint(last)
+    assert out.name == f"policy_{last.stem.split('_')[1]}.npz" and len(sha) == 64
+    from_ckpt = MlpPolicy.load(out, obs_dim=93, act_dim=15)
+    for a, b in zip(from_ckpt.weights + from_ckpt.biases, exported.weights + exported.biases, strict=True):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(from_ckpt.act_scale, shell.act_scale)  # the run's normaliser
+    (tmp_path / "run" / "init_policy.npz").unlink()
+    with pytest.raises(FileNotFoundError, match=r"init_policy\.npz"):
+        export_checkpoint(last)
 
 
 def test_critic_warmup_leaves_the_actor_as_loaded(tmp_path: Path) -> None:
