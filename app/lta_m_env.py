@@ -41,6 +41,7 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from app.backends.mujoco_sim import MujocoSim
+from app.lta_m_evaluate import P_AMP_THESIS, experiment
 from app.lta_m_imitation import GAIT_POOL, sampled_commands
 from app.lta_m_rollout import quat_matrix
 from lta_control.estimation.state_estimator import EstimatorConfig, StateEstimator
@@ -67,6 +68,12 @@ class EnvConfig:
     v_max: float = 1.5
     wz_max: float = 1.0
     decimation: int = 5  # control ticks per policy step (100 Hz training, §6.2.3)
+    #: Fraction of episodes that run Table 6.1's own schedule instead of the sampled one
+    #: (``lta_m_evaluate.experiment``: constant or sinusoidal U_cmd, the gait cycled every
+    #: 2 s, the thesis' p_cmd sinusoids, which leave the arm's reach). 0: the thesis'
+    #: training distribution only. Training on it is training on the benchmark's schedule
+    #: (its seeds' noise and terrain stay unseen); see the notes for what it measured.
+    table61_share: float = 0.0
 
 
 class _One:
@@ -97,6 +104,9 @@ class _One:
         self.est.reset(q0[:3].copy(), q0[3:7].copy())
         self.commands = sampled_commands(rng, c.episode_s + 1.0, GAIT_POOL, c.v_max, c.wz_max)
         self.p_targets = [self._p_target() for _ in range(int(c.episode_s / 2) + 2)]
+        self.table61 = None  # drawn only when used: the default's random stream is unchanged
+        if c.table61_share > 0.0 and rng.random() < c.table61_share:
+            self.table61 = experiment(str(rng.choice(["constant", "sinusoidal"])), P_AMP_THESIS)
         self.t = 0.0
         self.k = 0
         self.dq_prev = np.zeros(len(f.iq))
@@ -133,11 +143,13 @@ class _One:
             e.base_ang_vel,
         )
         self.m, self.sensors = m, SensorInputs(q, dq, tau, contact)
-        cmd, _ = self.commands(self.t)
+        if self.table61 is not None:
+            cmd, dp = self.table61(self.t)
+        else:
+            cmd, _ = self.commands(self.t)
+            dp = self.p_targets[min(int(self.t / 3.0), len(self.p_targets) - 1)]
         self.cmd = cmd
-        seg = min(int(self.t / 3.0), len(self.p_targets) - 1)
-        obs = self.ctl.observe(ws, self.sensors, cmd, self.p_nom + self.p_targets[seg])
-        return obs
+        return self.ctl.observe(ws, self.sensors, cmd, self.p_nom + dp)
 
     def step(self, a: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         c, ctl, sim = self.cfg, self.ctl, self.sim

@@ -54,6 +54,7 @@ class TrainConfig:
     episode_s: float = 10.0
     device: str = "cpu"  # cpu | cuda (under torchrun: cuda:LOCAL_RANK)
     critic_warmup: int | None = None  # None: 20 updates for a warm-started actor, else 0
+    table61_share: float = 0.0  # EnvConfig.table61_share
 
 
 def _start_policy(cfg: TrainConfig) -> tuple[MlpPolicy, bool]:
@@ -127,7 +128,10 @@ def train(cfg: TrainConfig) -> dict:
     shell, warm = _start_policy(cfg)
     if rank == 0:
         shell.save(cfg.out / "init_policy.npz")
-    env = LtaMVecEnv(EnvConfig(num_envs=cfg.envs, seed=cfg.seed + rank, episode_s=cfg.episode_s), shell)
+    env_cfg = EnvConfig(
+        num_envs=cfg.envs, seed=cfg.seed + rank, episode_s=cfg.episode_s, table61_share=cfg.table61_share
+    )
+    env = LtaMVecEnv(env_cfg, shell)
     rcfg = ppo_config(cfg.steps_per_env, fine_tune=warm)
     runner = _runner_class()(env, rcfg, log_dir=str(cfg.out), device=device)
     ckpts = sorted(cfg.out.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
@@ -176,6 +180,7 @@ def train(cfg: TrainConfig) -> dict:
         "seed": cfg.seed,
         "critic_warmup": warmup,
         "decimation": env.cfg.decimation,
+        "table61_share": env.cfg.table61_share,
         "wall_s": round(wall, 1),
     }
     if world > 1:
@@ -237,6 +242,7 @@ def cmd_train(args) -> int:
             bc_data=tuple(args.bc_data or ()),
             device=args.device,
             critic_warmup=args.critic_warmup,
+            table61_share=args.table61_share,
         )
     )
     print(json.dumps({k: v for k, v in s.items() if k in ("sha256", "wall_s", "env_steps")}, indent=1))

@@ -34,6 +34,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="under torchrun: one rank per CPU process or GPU",
     )
     p.add_argument(
+        "--table61-share",
+        type=float,
+        default=0.0,
+        help="fraction of episodes on Table 6.1's schedule (gait cycle, p_cmd sinusoids); default 0",
+    )
+    p.add_argument(
         "--export",
         type=Path,
         default=None,

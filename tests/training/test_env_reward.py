@@ -64,3 +64,30 @@ def test_one_env_step_is_five_ticks_with_the_action_held() -> None:
         np.testing.assert_allclose(venv._obs[0], o, rtol=0, atol=1e-12)
     assert venv.envs[0].k == 3 * cfg.decimation
     assert venv.max_episode_length == round(cfg.episode_s / cfg.dt / cfg.decimation)
+
+
+def test_table61_share_runs_the_benchmark_schedule() -> None:
+    """``table61_share = 1``: the episode follows ``lta_m_evaluate.experiment`` (the U_cmd
+    and the p_cmd offset of that time); the default (0) never does."""
+    from app.lta_m_evaluate import P_AMP_THESIS, experiment
+
+    pol = MlpPolicy.load(SHIPPED)
+    env = _One(EnvConfig(table61_share=1.0), pol, seed=4)
+    o = env.reset()
+    assert env.table61 is not None
+    names = {n: experiment(n, P_AMP_THESIS) for n in ("constant", "sinusoidal")}
+    for _ in range(700):  # 1.4 s: past the 1 s stand into the first gait
+        o, _, fell, _, _ = env.step(pol.act(o).copy())
+        assert not fell
+    matches = []
+    for fn in names.values():
+        cmd, dp = fn(env.t)
+        matches.append(
+            (cmd.vx, cmd.wz, cmd.gait) == (env.cmd.vx, env.cmd.wz, env.cmd.gait)
+            and np.allclose(env.ctl.p_cmd, env.p_nom + dp, atol=1e-12)
+        )
+    assert sum(matches) == 1 and env.cmd.vx > 0.0
+    plain = _One(EnvConfig(), pol, seed=4)
+    for _ in range(3):
+        plain.reset()
+        assert plain.table61 is None
