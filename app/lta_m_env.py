@@ -41,6 +41,7 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from app.backends.mujoco_sim import MujocoSim
+from app.backends.terrain import rough_sim_factory, scale_hfield_friction
 from app.lta_m_evaluate import P_AMP_THESIS, experiment
 from app.lta_m_imitation import GAIT_POOL, sampled_commands
 from app.lta_m_rollout import quat_matrix
@@ -74,6 +75,17 @@ class EnvConfig:
     #: training distribution only. Training on it is training on the benchmark's schedule
     #: (its seeds' noise and terrain stay unseen); see the notes for what it measured.
     table61_share: float = 0.0
+    #: Fraction of episodes on a fractal-noise terrain (``app.backends.terrain``, the same
+    #: generator and 54 % height ratio as Table 6.1's rough rows). Each such episode draws
+    #: its terrain seed from ``ROUGH_SEED_BASE`` on, so evaluation's terrains (seeds 0, 1,
+    #: ...) stay unseen, and every such episode walks a terrain of its own. Its friction
+    #: is the episode's μ like the flat floor's (evaluation's rough floor keeps μ = 1,
+    #: as the model card's table was made). 0: flat floor only.
+    rough_share: float = 0.0
+
+
+#: Training terrains' seeds start here (evaluation uses 0 .. a few dozen).
+ROUGH_SEED_BASE = 1_000_000
 
 
 class _One:
@@ -95,7 +107,14 @@ class _One:
         self.dr = sample_episode(rng)
         q0 = f.home_q()
         q0[f.iq] += rng.uniform(-0.05, 0.05, len(f.iq))
-        self.sim = sim = MujocoSim(self.desc, np.concatenate([q0[:7], f.joints_of(q0)]))
+        q0_sim = np.concatenate([q0[:7], f.joints_of(q0)])
+        self.terrain_seed: int | None = None  # drawn only when used (default stream unchanged)
+        if c.rough_share > 0.0 and rng.random() < c.rough_share:
+            self.terrain_seed = ROUGH_SEED_BASE + int(rng.integers(1_000_000))
+            self.sim = sim = rough_sim_factory(self.terrain_seed)(self.desc, q0_sim)
+            scale_hfield_friction(sim.model, self.dr.friction)
+        else:
+            self.sim = sim = MujocoSim(self.desc, q0_sim)
         sim.scale_floor_friction(self.dr.friction)  # the MJCF floor's μ is 1: the factor is μ
         sim.model.body(self.desc.base_frame).mass[0] += self.dr.base_mass_offset
         ctl.reset(q0)

@@ -21,7 +21,9 @@ on the *estimated* base, where the controller puts it (they add the estimator's 
 the world to the EE's error, ~0.06 m by 11 s of walking); ``v_b_err_mps``
 (‖[v_x, v_y] − command‖, base-yaw frame), ``c_err_avg_pct`` (foot-ticks whose contact
 differs from the BGS' c_ref, %), ``omega_b_err_radps`` (‖ω_B − [0, 0, ω_z^cmd]‖),
-``gaits`` (deployed, in order), ``policy_sha256``.
+``gaits`` (deployed, in order), ``policy_sha256``; for a fallen run, ``gait_at_fall``
+(the BGS' gait at the fall, or "transition") and ``commanded_gait_at_fall`` (the
+experiment's gait then): Table 6.1's falls here come mostly in the last gait of the cycle.
 """
 
 from __future__ import annotations
@@ -141,7 +143,8 @@ def evaluate(
     )
     if len(p_amp) != 3 or min(p_amp) < 0.0:
         raise ValueError(f"--p-amp {list(p_amp)}: three amplitudes x y z in m, none negative")
-    tr = run_episode(cfg, pol, experiment(experiment_name, p_amp))
+    schedule = experiment(experiment_name, p_amp)
+    tr = run_episode(cfg, pol, schedule)
     out = {
         "experiment": experiment_name,
         "terrain": terrain,
@@ -150,6 +153,8 @@ def evaluate(
         "seed": seed,
         "fell": bool(tr["fell"]),
         "t_fall": tr["t_fall"],
+        "gait_at_fall": tr["gait"][-1] if tr["fell"] else None,
+        "commanded_gait_at_fall": schedule(tr["t_fall"])[0].gait.value if tr["fell"] else None,
         "duration_s": float(tr["t"][-1] + cfg.dt),
         "qp_failures": int(tr["qp_failures"]),
         "policy_sha256": file_sha256(policy_path) if pol is not None else None,

@@ -55,6 +55,7 @@ class TrainConfig:
     device: str = "cpu"  # cpu | cuda (under torchrun: cuda:LOCAL_RANK)
     critic_warmup: int | None = None  # None: 20 updates for a warm-started actor, else 0
     table61_share: float = 0.0  # EnvConfig.table61_share
+    rough_share: float = 0.0  # EnvConfig.rough_share
 
 
 def _start_policy(cfg: TrainConfig) -> tuple[MlpPolicy, bool]:
@@ -129,7 +130,11 @@ def train(cfg: TrainConfig) -> dict:
     if rank == 0:
         shell.save(cfg.out / "init_policy.npz")
     env_cfg = EnvConfig(
-        num_envs=cfg.envs, seed=cfg.seed + rank, episode_s=cfg.episode_s, table61_share=cfg.table61_share
+        num_envs=cfg.envs,
+        seed=cfg.seed + rank,
+        episode_s=cfg.episode_s,
+        table61_share=cfg.table61_share,
+        rough_share=cfg.rough_share,
     )
     env = LtaMVecEnv(env_cfg, shell)
     rcfg = ppo_config(cfg.steps_per_env, fine_tune=warm)
@@ -181,6 +186,7 @@ def train(cfg: TrainConfig) -> dict:
         "critic_warmup": warmup,
         "decimation": env.cfg.decimation,
         "table61_share": env.cfg.table61_share,
+        "rough_share": env.cfg.rough_share,
         "wall_s": round(wall, 1),
     }
     if world > 1:
@@ -230,6 +236,10 @@ def cmd_train(args) -> int:
             return 2
         print(json.dumps({"policy": str(path), "sha256": sha}))
         return 0
+    for flag, share in (("--table61-share", args.table61_share), ("--rough-share", args.rough_share)):
+        if not 0.0 <= share <= 1.0:
+            print(f"lta-console train: {flag} {share}: a fraction of episodes, 0 to 1")
+            return 2
     s = train(
         TrainConfig(
             out=args.out,
@@ -243,6 +253,7 @@ def cmd_train(args) -> int:
             device=args.device,
             critic_warmup=args.critic_warmup,
             table61_share=args.table61_share,
+            rough_share=args.rough_share,
         )
     )
     print(json.dumps({k: v for k, v in s.items() if k in ("sha256", "wall_s", "env_steps")}, indent=1))

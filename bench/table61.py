@@ -55,12 +55,14 @@ def run(
                     "seeds": seeds,
                     "falls": sum(r["fell"] for r in reps),
                     "t_fall": [r["t_fall"] for r in reps],
+                    "commanded_gait_at_fall": [r["commanded_gait_at_fall"] for r in reps],
                     "mean": {k: float(np.mean(v)) for k, v in vals.items()},
                     "spread": {k: float(np.max(v) - np.min(v)) for k, v in vals.items()},
                     "runs": reps,
                 }
             )
-            print(f"{exp:10s} {terr:5s} {name:12s} falls {out[-1]['falls']}/{len(seeds)}", flush=True)
+            at = [f"{r['t_fall']:.1f} s ({r['commanded_gait_at_fall']})" for r in reps if r["fell"]]
+            print(f"{exp:10s} {terr:5s} {name:12s} falls {out[-1]['falls']}/{len(seeds)} {at}", flush=True)
     return out
 
 

@@ -40,6 +40,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="fraction of episodes on Table 6.1's schedule (gait cycle, p_cmd sinusoids); default 0",
     )
     p.add_argument(
+        "--rough-share",
+        type=float,
+        default=0.0,
+        help="fraction of episodes on fractal terrain (unseen seeds, Table 6.1's height ratio); default 0",
+    )
+    p.add_argument(
         "--export",
         type=Path,
         default=None,

@@ -31,6 +31,22 @@ def test_evaluate_reports_table_6_1_keys() -> None:
     # M_cmd on the true base vs on the estimate: the estimator drifts, so the two differ
     assert r["p_err_m"] != r["p_err_est_frame_m"]
     assert r["duration_s"] == pytest.approx(3.2) or r["fell"]
+    assert (r["gait_at_fall"] is None) == (r["commanded_gait_at_fall"] is None) == (not r["fell"])
+
+
+def test_evaluate_names_the_gait_a_run_fell_in(tmp_path) -> None:
+    """An untrained π_LM falls; the report says when, and in which gait (the schedule's
+    and the BGS')."""
+    from app.lta_m_evaluate import experiment
+    from lta_control.policies.mlp_policy import MlpPolicy, random_policy
+
+    shipped = MlpPolicy.load(SHIPPED)
+    path = tmp_path / "untrained.npz"
+    random_policy(shipped.obs_dim, shipped.act_dim, seed=1).save(path)
+    r = evaluate("constant", "flat", "lta-m", "b1_z1", seed=0, policy_path=path, duration_s=3.0)
+    assert r["fell"] and r["t_fall"] < 3.0
+    assert r["commanded_gait_at_fall"] == experiment("constant")(r["t_fall"])[0].gait.value
+    assert r["gait_at_fall"] in {*r["gaits"], "transition"}
 
 
 @pytest.mark.parametrize(

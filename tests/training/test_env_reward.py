@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+import pytest
 import torch
 
 from app.lta_m_env import EnvConfig, _One
@@ -91,3 +92,36 @@ def test_table61_share_runs_the_benchmark_schedule() -> None:
     for _ in range(3):
         plain.reset()
         assert plain.table61 is None
+
+
+def test_rough_share_walks_unseen_fractal_terrain() -> None:
+    """``rough_share = 1``: the episode's floor is a fractal height field from a seed
+    outside evaluation's range, with the episode's friction; the policy stands and steps
+    on it; the default (0) keeps the flat floor."""
+    import mujoco
+
+    from app.lta_m_env import ROUGH_SEED_BASE
+
+    pol = MlpPolicy.load(SHIPPED)
+    env = _One(EnvConfig(rough_share=1.0), pol, seed=5)
+    o = env.reset()
+    assert env.terrain_seed is not None and env.terrain_seed >= ROUGH_SEED_BASE
+    m = env.sim.model
+    hf = [g for g in range(m.ngeom) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_HFIELD]
+    assert len(hf) == 1
+    assert m.geom_friction[hf[0], 0] == pytest.approx(env.dr.friction)
+    h = m.hfield_data
+    assert float(h.max() - h.min()) > 0.5  # normalised heights: a real relief, not a plane
+    seeds = {env.terrain_seed}
+    for _ in range(200):
+        o, _, fell, _, _ = env.step(pol.act(o).copy())
+        assert not fell
+    env.reset()
+    seeds.add(env.terrain_seed)
+    assert len(seeds) == 2  # a terrain of its own per episode
+    plain = _One(EnvConfig(), pol, seed=5)
+    for _ in range(3):
+        plain.reset()
+        assert plain.terrain_seed is None
+        types = plain.sim.model.geom_type
+        assert mujoco.mjtGeom.mjGEOM_HFIELD not in set(types.tolist())
