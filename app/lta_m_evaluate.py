@@ -29,6 +29,7 @@ experiment's gait then): Table 6.1's falls here come mostly in the last gait of 
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -51,32 +52,58 @@ SHIPPED = Path(__file__).resolve().parents[1] / "lta_control" / "policies" / "we
 P_AMP_THESIS = (0.3, 0.3, 0.6)
 
 
-def experiment(name: str, p_amp: tuple[float, float, float] = P_AMP_THESIS):
+def experiment(
+    name: str,
+    p_amp: tuple[float, float, float] = P_AMP_THESIS,
+    cycle: tuple[Gait, ...] = CYCLE,
+    p_shift_s: float = 0.0,
+):
+    """The schedule t ↦ (U_cmd, p_cmd offset). ``cycle`` and ``p_shift_s`` (the p_cmd
+    sinusoids read ``p_shift_s`` later, their 0.5 s ramp kept) give held-out variants of
+    Table 6.1's schedule: where a policy falls moves with both (see the notes)."""
     if name not in ("constant", "sinusoidal"):
         raise ValueError(f"--experiment {name!r}: choose constant or sinusoidal")
+    if not cycle:
+        raise ValueError("--cycle: name at least one gait")
+    if not math.isfinite(p_shift_s):
+        raise ValueError(f"--p-shift {p_shift_s}: a finite time, s")
     ax, ay, az = (float(v) for v in p_amp)
 
     def at(t: float):
         if t < 1.0:
             return VelocityCommand(0.0, 0.0, 0.0, Gait.stand), np.zeros(3)
         s = t - 1.0
-        gait = CYCLE[int(s // 2.0) % len(CYCLE)]
+        gait = cycle[int(s // 2.0) % len(cycle)]
         w = min(1.0, s / 0.5)
         if name == "constant":
             vx, wz = 0.75 * w, 0.0
         else:
             vx = 0.55 * (1.0 - np.cos(2 * np.pi * s / 10.0))
             wz = 0.5 * np.sin(2 * np.pi * s / 10.0)
+        sp = s + p_shift_s
         dp = w * np.array(
             [
-                ax * np.sin(2 * np.pi * 0.2 * s),
-                ay * np.sin(2 * np.pi * 0.25 * s),
-                az * np.sin(2 * np.pi * 0.15 * s),
+                ax * np.sin(2 * np.pi * 0.2 * sp),
+                ay * np.sin(2 * np.pi * 0.25 * sp),
+                az * np.sin(2 * np.pi * 0.15 * sp),
             ]
         )
         return VelocityCommand(float(vx), 0.0, float(wz), gait), dp
 
     return at
+
+
+def parse_cycle(names: list[str] | None) -> tuple[Gait, ...]:
+    """``--cycle`` names → gaits (default: Table 6.1's cycle); an unknown name is a ValueError."""
+    if names is None:
+        return CYCLE
+    known = {g.value for g in Gait}
+    bad = [n for n in names if n not in known]
+    if bad:
+        raise ValueError(
+            f"--cycle {' '.join(names)}: unknown gait {bad[0]!r} (known: {', '.join(sorted(known))})"
+        )
+    return tuple(Gait(n) for n in names)
 
 
 def score(tr: dict) -> dict:
@@ -122,8 +149,11 @@ def evaluate(
     policy_path: Path = SHIPPED,
     duration_s: float = DURATION_S,
     p_amp: tuple[float, float, float] = P_AMP_THESIS,
+    cycle: tuple[Gait, ...] = CYCLE,
+    p_shift_s: float = 0.0,
 ) -> dict:
     registry.get(robot)
+    cycle = parse_cycle([str(g) for g in cycle])  # names or Gait members
     if locomotion not in ("lta-m", "kinematic"):
         raise ValueError(f"--locomotion {locomotion!r}: choose lta-m or kinematic")
     sim_factory = None
@@ -143,7 +173,7 @@ def evaluate(
     )
     if len(p_amp) != 3 or min(p_amp) < 0.0:
         raise ValueError(f"--p-amp {list(p_amp)}: three amplitudes x y z in m, none negative")
-    schedule = experiment(experiment_name, p_amp)
+    schedule = experiment(experiment_name, p_amp, cycle, p_shift_s)
     tr = run_episode(cfg, pol, schedule)
     out = {
         "experiment": experiment_name,
@@ -159,6 +189,8 @@ def evaluate(
         "qp_failures": int(tr["qp_failures"]),
         "policy_sha256": file_sha256(policy_path) if pol is not None else None,
         "p_amp_m": [float(v) for v in p_amp],
+        "cycle": [g.value for g in cycle],
+        "p_shift_s": float(p_shift_s),
     }
     return out | score(tr)
 
@@ -173,6 +205,8 @@ def cmd_evaluate(args) -> int:
             args.seed,
             args.policy or SHIPPED,
             p_amp=tuple(args.p_amp),
+            cycle=parse_cycle(args.cycle),
+            p_shift_s=args.p_shift,
         )
     except (ValueError, KeyError) as exc:
         print(f"lta-console evaluate: {exc}", file=sys.stderr)

@@ -1,7 +1,8 @@
 """Thesis Table 6.1, seed-averaged: the four experiments × leg sources × seeds, side by side.
 
     python bench/table61.py [--seeds 0 1 2] [--locomotion lta-m kinematic]
-        [--policy P.npz ...] [--p-amp X Y Z] [--json out/table61.json] [--markdown out/table61.md]
+        [--policy P.npz ...] [--p-amp X Y Z] [--cycle GAIT ...] [--p-shift S]
+        [--json out/table61.json] [--markdown out/table61.md]
 
 Each cell is ``lta-console evaluate`` (app/lta_m_evaluate.py) run in this process; a row
 gives the mean of each Table 6.1 error over the seeds, its spread (max − min) and the
@@ -23,7 +24,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.lta_m_evaluate import P_AMP_THESIS, SHIPPED, evaluate
+from app.lta_m_evaluate import CYCLE, P_AMP_THESIS, SHIPPED, evaluate, parse_cycle
 
 KEYS = ("p_err_m", "theta_err_rad", "v_b_err_mps", "c_err_avg_pct", "omega_b_err_radps")
 ROWS = (("constant", "flat"), ("constant", "rough"), ("sinusoidal", "flat"), ("sinusoidal", "rough"))
@@ -37,13 +38,30 @@ THESIS = {
 
 
 def run(
-    seeds: list[int], sources: list[tuple[str, str, Path]], p_amp: tuple[float, float, float] = P_AMP_THESIS
+    seeds: list[int],
+    sources: list[tuple[str, str, Path]],
+    p_amp: tuple[float, float, float] = P_AMP_THESIS,
+    cycle: tuple = CYCLE,
+    p_shift_s: float = 0.0,
 ) -> list[dict]:
     """One dict per (row, source): per-seed reports, means, spreads and falls."""
     out = []
     for exp, terr in ROWS:
         for name, loco, pol in sources:
-            reps = [evaluate(exp, terr, loco, "b1_z1", s, policy_path=pol, p_amp=p_amp) for s in seeds]
+            reps = [
+                evaluate(
+                    exp,
+                    terr,
+                    loco,
+                    "b1_z1",
+                    s,
+                    policy_path=pol,
+                    p_amp=p_amp,
+                    cycle=cycle,
+                    p_shift_s=p_shift_s,
+                )
+                for s in seeds
+            ]
             vals = {k: [r[k] for r in reps] for k in KEYS}
             out.append(
                 {
@@ -94,6 +112,8 @@ def main() -> int:
     p.add_argument("--locomotion", nargs="+", default=["lta-m", "kinematic"], choices=["lta-m", "kinematic"])
     p.add_argument("--policy", type=Path, nargs="+", default=[SHIPPED], help="π_LM files (lta-m sources)")
     p.add_argument("--p-amp", type=float, nargs=3, default=list(P_AMP_THESIS), help="lta-console evaluate")
+    p.add_argument("--cycle", nargs="+", help="held-out gait cycle (lta-console evaluate --cycle)")
+    p.add_argument("--p-shift", type=float, default=0.0, help="held-out p_cmd phase, s (evaluate --p-shift)")
     p.add_argument("--json", type=Path)
     p.add_argument("--markdown", type=Path)
     a = p.parse_args()
@@ -104,12 +124,13 @@ def main() -> int:
         else:
             for pol in a.policy:
                 sources.append(("π_LM" if pol == SHIPPED else pol.stem, loco, pol))
-    rows = run(a.seeds, sources, tuple(a.p_amp))
+    rows = run(a.seeds, sources, tuple(a.p_amp), parse_cycle(a.cycle), a.p_shift)
     md = markdown(rows)
     print(md)
     if a.json:
         a.json.parent.mkdir(parents=True, exist_ok=True)
-        a.json.write_text(json.dumps({"seeds": a.seeds, "p_amp_m": a.p_amp, "rows": rows}, indent=1))
+        meta = {"seeds": a.seeds, "p_amp_m": a.p_amp, "cycle": a.cycle, "p_shift_s": a.p_shift}
+        a.json.write_text(json.dumps(meta | {"rows": rows}, indent=1))
     if a.markdown:
         a.markdown.parent.mkdir(parents=True, exist_ok=True)
         a.markdown.write_text(md)

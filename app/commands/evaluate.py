@@ -29,6 +29,19 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar=("X", "Y", "Z"),
         help="p_cmd amplitudes about the nominal EE, m (default: §6.3.1 as written; app/lta_m_evaluate.py)",
     )
+    p.add_argument(
+        "--cycle",
+        nargs="+",
+        metavar="GAIT",
+        help="gait cycle, 2 s each after 1 s standing (default: trot run limp amble hop, §6.3.1)",
+    )
+    p.add_argument(
+        "--p-shift",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="read the p_cmd sinusoids S s later (default 0)",
+    )
     p.add_argument("--report", type=Path)
 
 

@@ -105,3 +105,34 @@ def test_evaluate_p_amp_scales_the_ee_command() -> None:
     half = evaluate(**run, duration_s=3.0, p_amp=(0.15, 0.15, 0.3))
     assert half["p_amp_m"] == [0.15, 0.15, 0.3] and full["p_amp_m"] == [0.3, 0.3, 0.6]
     assert half["p_err_m"] < full["p_err_m"]
+
+
+def test_held_out_schedules_reorder_the_gaits_and_shift_the_arm() -> None:
+    """``cycle`` and ``p_shift_s`` change only what they name; the defaults are Table 6.1's
+    schedule exactly."""
+    from app.lta_m_evaluate import CYCLE, experiment
+    from lta_control.gait.gait_table import Gait
+
+    for name in ("constant", "sinusoidal"):
+        base = experiment(name)
+        same = experiment(name, cycle=CYCLE, p_shift_s=0.0)
+        held = experiment(name, cycle=(Gait.hop, Gait.trot), p_shift_s=5.0)
+        for t in (0.5, 1.2, 2.9, 3.4, 6.0, 10.7):
+            (c0, d0), (c1, d1), (c2, d2) = base(t), same(t), held(t)
+            assert (c0, d0.tolist()) == (c1, d1.tolist())
+            if t < 1.0:
+                assert c2.gait is Gait.stand and not d2.any()
+                continue
+            assert c2.gait is (Gait.hop, Gait.trot)[int((t - 1.0) // 2.0) % 2]
+            assert (c2.vx, c2.wz) == (c0.vx, c0.wz)  # the velocity command is untouched
+            if t >= 1.5:  # past the 0.5 s ramp: the sinusoids read 5 s later
+                np.testing.assert_allclose(d2, base(t + 5.0)[1], atol=1e-12)
+
+
+def test_evaluate_cycle_is_reported_and_a_bad_gait_exits_2(capsys) -> None:
+    r = evaluate("constant", "flat", "lta-m", "b1_z1", seed=0, duration_s=2.0, cycle=("hop",), p_shift_s=1.5)
+    assert r["cycle"] == ["hop"] and r["p_shift_s"] == 1.5
+    assert r["gaits"][:1] == ["stand"] and set(r["gaits"]) <= {"stand", "hop"}
+    assert main(["evaluate", "--experiment", "constant", "--cycle", "trot", "gallop"]) == 2
+    err = capsys.readouterr().err
+    assert "--cycle" in err and "unknown gait 'gallop'" in err
