@@ -216,7 +216,12 @@ class WholeBodyIK:
         x, _, exitflag, _ = daqp.solve(qp.H, qp.f, qp.C, qp.upper, qp.lower, qp.sense)
         self.last_exitflag = int(exitflag)
         InfeasibleQPError.check(np.asarray(x), exitflag, [c.name for c in self.constraints])
-        self.last_dq = np.asarray(x)
+        # daqp meets bounds to its primal tolerance (~1e-6): a fuzzed case came out 5e-7 rad/s
+        # over a joint's velocity bound. Projecting onto the box makes the joint limits exact;
+        # it moves the solution by at most that tolerance.
+        x = np.asarray(x)
+        n = x.shape[0]
+        self.last_dq = np.minimum(np.maximum(x, qp.lower[:n]), qp.upper[:n])
         for c in self.constraints:
             c.advance(self.kin, self.last_dq, self.dt)
         return self.last_dq

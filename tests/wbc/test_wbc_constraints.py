@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from lta_control.model.robot_frames import RobotFrames
@@ -304,6 +304,18 @@ vec3 = st.tuples(*[st.floats(-1.0, 1.0)] * 3).map(np.array)
     com_off=st.none() | vec3,
     posture=st.none() | st.integers(0, 2**31 - 1),
     w_mnp=st.sampled_from([0.0, 0.2, 1.0]),
+)
+# found by the fuzz on a clean clone: daqp returned 5e-7 rad/s over a velocity bound
+# (its primal tolerance); the solver now projects its solution onto the box
+@example(
+    stance={"FL", "FR", "RL"},
+    ee_mode="task",
+    ee_off=np.array([0.0, -0.06, 0.0]),
+    ee_rot=np.zeros(3),
+    base_off=None,
+    com_off=None,
+    posture=None,
+    w_mnp=0.0,
 )
 def test_fuzz_limits_hold_for_random_task_sets(
     kin, frames, desc, mgrad, stance, ee_mode, ee_off, ee_rot, base_off, com_off, posture, w_mnp
