@@ -41,7 +41,7 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from app.backends.mujoco_sim import MujocoSim
-from app.backends.terrain import rough_sim_factory, scale_hfield_friction
+from app.backends.terrain import rough_sim_factory
 from app.lta_m_evaluate import P_AMP_THESIS, experiment
 from app.lta_m_imitation import GAIT_POOL, sampled_commands
 from app.lta_m_rollout import quat_matrix
@@ -112,10 +112,9 @@ class _One:
         if c.rough_share > 0.0 and rng.random() < c.rough_share:
             self.terrain_seed = ROUGH_SEED_BASE + int(rng.integers(1_000_000))
             self.sim = sim = rough_sim_factory(self.terrain_seed)(self.desc, q0_sim)
-            scale_hfield_friction(sim.model, self.dr.friction)
         else:
             self.sim = sim = MujocoSim(self.desc, q0_sim)
-        sim.scale_floor_friction(self.dr.friction)  # the MJCF floor's μ is 1: the factor is μ
+        sim.scale_floor_friction(self.dr.friction, height_fields=True)  # the MJCF floor's μ is 1
         sim.model.body(self.desc.base_frame).mass[0] += self.dr.base_mass_offset
         ctl.reset(q0)
         self.p_nom = ctl.p_cmd.copy()

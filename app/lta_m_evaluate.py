@@ -149,7 +149,7 @@ def evaluate(
     policy_path: Path = SHIPPED,
     duration_s: float = DURATION_S,
     p_amp: tuple[float, float, float] = P_AMP_THESIS,
-    cycle: tuple[Gait, ...] = CYCLE,
+    cycle: tuple[Gait | str, ...] = CYCLE,
     p_shift_s: float = 0.0,
 ) -> dict:
     registry.get(robot)
@@ -205,7 +205,7 @@ def cmd_evaluate(args) -> int:
             args.seed,
             args.policy or SHIPPED,
             p_amp=tuple(args.p_amp),
-            cycle=parse_cycle(args.cycle),
+            cycle=tuple(args.cycle) if args.cycle else CYCLE,  # names: evaluate parses them
             p_shift_s=args.p_shift,
         )
     except (ValueError, KeyError) as exc:

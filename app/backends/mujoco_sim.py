@@ -251,11 +251,16 @@ class MujocoSim:
         return MujocoCameraSpec(desc.mjcf_xml, tuple(cameras), width, height)
 
     # -- simulation-only ---------------------------------------------------------------------
-    def scale_floor_friction(self, factor: float) -> None:
-        """Multiply the sliding friction of every ground plane by ``factor``."""
+    def scale_floor_friction(self, factor: float, height_fields: bool = False) -> None:
+        """Multiply the sliding friction of every ground plane by ``factor``, and of every
+        height field too with ``height_fields`` (Table 6.1's evaluation leaves its rough
+        floor at μ = 1; the training env randomises it)."""
         m = self.model
+        kinds = {int(mujoco.mjtGeom.mjGEOM_PLANE)}
+        if height_fields:
+            kinds.add(int(mujoco.mjtGeom.mjGEOM_HFIELD))
         for g in range(m.ngeom):
-            if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
+            if int(m.geom_type[g]) in kinds:
                 m.geom_friction[g, 0] *= factor
 
     def foot_forces(self) -> np.ndarray:

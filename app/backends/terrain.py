@@ -12,7 +12,6 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 
-import mujoco
 import numpy as np
 
 from app.backends.mujoco_sim import MujocoSim
@@ -49,14 +48,6 @@ def fractal_heights(
         lam /= 2.0
     out /= total
     return (out - out.min()) / max(out.max() - out.min(), 1e-9)
-
-
-def scale_hfield_friction(model: mujoco.MjModel, factor: float) -> None:
-    """Multiply the sliding friction of every height-field geom by ``factor``
-    (``MujocoSim.scale_floor_friction`` scales planes only)."""
-    for g in range(model.ngeom):
-        if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_HFIELD:
-            model.geom_friction[g, 0] *= factor
 
 
 def rough_sim_factory(

@@ -219,9 +219,11 @@ class WholeBodyIK:
         # daqp meets bounds to its primal tolerance (~1e-6): a fuzzed case came out 5e-7 rad/s
         # over a joint's velocity bound. Projecting onto the box makes the joint limits exact;
         # it moves the solution by at most that tolerance.
-        x = np.asarray(x)
+        x = np.asarray(x)  # daqp's own fresh array: clipped in place, no allocation per tick
         n = x.shape[0]
-        self.last_dq = np.minimum(np.maximum(x, qp.lower[:n]), qp.upper[:n])
+        np.maximum(x, qp.lower[:n], out=x)
+        np.minimum(x, qp.upper[:n], out=x)
+        self.last_dq = x
         for c in self.constraints:
             c.advance(self.kin, self.last_dq, self.dt)
         return self.last_dq
