@@ -28,6 +28,7 @@ from typing import Generic, Protocol, TypeVar
 
 from app.backends.base import Backend, SimulatedBackend
 from app.loop.clocks import Clock
+from app.loop.interrupts import DeferredSignals
 from lta_control.controller import Controller
 from lta_control.types import JointCommand, MeasuredState
 
@@ -77,7 +78,12 @@ class ControlLoop(Generic[C]):
         self.ticks = 0
 
     def run(self) -> None:
-        """Tick until the clock or a sink ends the run."""
+        """Tick until the clock or a sink ends the run. SIGINT and SIGTERM take effect
+        between ticks (:mod:`app.loop.interrupts`)."""
+        with DeferredSignals() as signals:
+            self._run(signals)
+
+    def _run(self, signals: DeferredSignals) -> None:
         backend, controller, source, clock, sinks = (
             self.backend,
             self.controller,
@@ -108,5 +114,7 @@ class ControlLoop(Generic[C]):
                 stop = sink.on_tick(rec) or stop
             if stop:
                 break
+            if signals.pending:
+                signals.deliver()
             state = after
             clock.wait()

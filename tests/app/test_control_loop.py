@@ -6,7 +6,12 @@ calls them, whatever the robot); the real MuJoCo backend is tested in test_mujoc
 
 from __future__ import annotations
 
+import os
+import signal
+import threading
+
 import numpy as np
+import pytest
 
 from app.backends.base import BackendMode, BodyPoses, SceneDescription
 from app.loop.clocks import PacedClock, SimClock
@@ -125,3 +130,80 @@ def test_the_paced_clock_counts_ticks_and_stops_after_max_ticks():
     # the paced clock's time is the sum of its periods
     assert np.allclose([s[0] for s in ctl.seen], np.arange(7) * 0.002)
     assert clock.deadline_misses >= 0 and set(clock.timing()) >= {"work_us", "late_us", "recent_misses"}
+
+
+class SignalsItself:
+    """A sink that receives SIGTERM while it holds a lock, as a telemetry sink's row
+    writer does; the rest of its tick must still run."""
+
+    def __init__(self, at: int, times: int = 1) -> None:
+        self.at, self.times = at, times
+        self.lock = threading.Lock()
+        self.finished: list[int] = []
+
+    def on_tick(self, rec: TickRecord) -> bool:
+        with self.lock:
+            if rec.i == self.at:
+                for _ in range(self.times):
+                    os.kill(os.getpid(), signal.SIGTERM)  # the handler runs right after this call
+            self.finished.append(rec.i)
+        return False
+
+
+class Terminated(Exception):
+    pass
+
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise Terminated(signum)
+
+
+@pytest.fixture
+def sigterm_raises():
+    prev = signal.signal(signal.SIGTERM, _raise_terminated)
+    yield
+    signal.signal(signal.SIGTERM, prev)
+
+
+def test_a_signal_takes_effect_after_the_tick_with_every_sink_done(sigterm_raises):
+    sink, after = SignalsItself(at=3), Keep()
+    loop = ControlLoop(SimRobot(), Echo(), lambda t: 0.0, SimClock(0.002, 100), [sink, after])
+    with pytest.raises(Terminated):
+        loop.run()
+    # the sink finished the tick it was signalled in, released its lock, and the next
+    # sink saw that tick; no further tick ran
+    assert sink.finished == [0, 1, 2, 3] and not sink.lock.locked()
+    assert len(after.recs) == 4 and loop.ticks == 4
+    assert signal.getsignal(signal.SIGTERM) is _raise_terminated  # the handler is back
+
+
+def test_a_signal_in_the_last_tick_still_ends_the_run(sigterm_raises):
+    sink = SignalsItself(at=4)
+    with pytest.raises(Terminated):
+        ControlLoop(SimRobot(), Echo(), lambda t: 0.0, SimClock(0.002, 5), [sink]).run()
+    assert sink.finished == [0, 1, 2, 3, 4]
+
+
+def test_a_second_signal_is_not_held_back(sigterm_raises):
+    """Asked twice, the loop does not wait for the tick (it may be the tick that hangs)."""
+    sink = SignalsItself(at=2, times=2)
+    with pytest.raises(Terminated):
+        ControlLoop(SimRobot(), Echo(), lambda t: 0.0, SimClock(0.002, 100), [sink]).run()
+    assert sink.finished == [0, 1]
+
+
+def test_a_loop_outside_the_main_thread_leaves_signals_alone(sigterm_raises):
+    seen: list[object] = []
+
+    def run() -> None:
+        class Look:
+            def on_tick(self, rec: TickRecord) -> bool:
+                seen.append(signal.getsignal(signal.SIGTERM))
+                return False
+
+        ControlLoop(SimRobot(), Echo(), lambda t: 0.0, SimClock(0.002, 2), [Look()]).run()
+
+    th = threading.Thread(target=run)
+    th.start()
+    th.join()
+    assert seen == [_raise_terminated] * 2
