@@ -150,12 +150,12 @@ class SignalsItself:
         return False
 
 
-class Terminated(Exception):
+class TerminatedError(Exception):
     pass
 
 
 def _raise_terminated(signum: int, frame: object) -> None:
-    raise Terminated(signum)
+    raise TerminatedError(signum)
 
 
 @pytest.fixture
@@ -168,7 +168,7 @@ def sigterm_raises():
 def test_a_signal_takes_effect_after_the_tick_with_every_sink_done(sigterm_raises):
     sink, after = SignalsItself(at=3), Keep()
     loop = ControlLoop(SimRobot(), Echo(), lambda t: 0.0, SimClock(0.002, 100), [sink, after])
-    with pytest.raises(Terminated):
+    with pytest.raises(TerminatedError):
         loop.run()
     # the sink finished the tick it was signalled in, released its lock, and the next
     # sink saw that tick; no further tick ran
@@ -179,7 +179,7 @@ def test_a_signal_takes_effect_after_the_tick_with_every_sink_done(sigterm_raise
 
 def test_a_signal_in_the_last_tick_still_ends_the_run(sigterm_raises):
     sink = SignalsItself(at=4)
-    with pytest.raises(Terminated):
+    with pytest.raises(TerminatedError):
         ControlLoop(SimRobot(), Echo(), lambda t: 0.0, SimClock(0.002, 5), [sink]).run()
     assert sink.finished == [0, 1, 2, 3, 4]
 
@@ -187,7 +187,7 @@ def test_a_signal_in_the_last_tick_still_ends_the_run(sigterm_raises):
 def test_a_second_signal_is_not_held_back(sigterm_raises):
     """Asked twice, the loop does not wait for the tick (it may be the tick that hangs)."""
     sink = SignalsItself(at=2, times=2)
-    with pytest.raises(Terminated):
+    with pytest.raises(TerminatedError):
         ControlLoop(SimRobot(), Echo(), lambda t: 0.0, SimClock(0.002, 100), [sink]).run()
     assert sink.finished == [0, 1]
 
