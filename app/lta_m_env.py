@@ -101,6 +101,16 @@ class _One:
         self.ws = BaseState(np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(3))
         self._truth = self.ctl.kin.model.createData()
         self._q_truth = pin.neutral(self.ctl.kin.model)
+        self.z_nom = self._height_above_feet(self.ctl.frames.home_q())
+
+    def _height_above_feet(self, q: np.ndarray) -> float:
+        """The base's height above its feet' mean at ``q`` (pinocchio order), m: r_stab's
+        height, which reads a crouch the same on flat and rough ground (the world z of a
+        base over a height field does not)."""
+        f = self.ctl.frames
+        pin.framesForwardKinematics(self.ctl.kin.model, self._truth, q)
+        feet_z = [self._truth.oMf[f.feet[k]].translation[2] for k in FOOT_ORDER]
+        return float(q[2] - np.mean(feet_z))
 
     def reset(self) -> np.ndarray:
         c, f, rng, ctl = self.cfg, self.ctl.frames, self.rng, self.ctl
@@ -252,8 +262,8 @@ class _One:
             omega_xy=(R.T @ m.base_ang_vel)[:2],
             up_base=R[2],
             up_des=np.array([0.0, 0.0, 1.0]),
-            z=float(m.base_pos[2]),
-            z_nom=float(ctl.q_home[2]),
+            z=float(m.base_pos[2] - feet[:, 2].mean()),
+            z_nom=self.z_nom,
             q_hip=m.q[hips] - ctl.q_home[f.iq[hips]],
             p_ee=M_ee.translation,
             p_cmd=ctl.p_cmd_world,

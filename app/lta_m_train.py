@@ -56,6 +56,16 @@ class TrainConfig:
     critic_warmup: int | None = None  # None: 20 updates for a warm-started actor, else 0
     table61_share: float = 0.0  # EnvConfig.table61_share
     rough_share: float = 0.0  # EnvConfig.rough_share
+    stab_sigma: tuple[float, float] | None = None  # RewardWeights (sigma_z, sigma_up); None: eq 5.9
+
+
+def _weights(cfg: TrainConfig):
+    from lta_control.training.reward import RewardWeights
+
+    if cfg.stab_sigma is None:
+        return RewardWeights()
+    sz, su = cfg.stab_sigma
+    return RewardWeights(sigma_z=sz, sigma_up=su)
 
 
 def _start_policy(cfg: TrainConfig) -> tuple[MlpPolicy, bool]:
@@ -135,6 +145,7 @@ def train(cfg: TrainConfig) -> dict:
         episode_s=cfg.episode_s,
         table61_share=cfg.table61_share,
         rough_share=cfg.rough_share,
+        weights=_weights(cfg),
     )
     env = LtaMVecEnv(env_cfg, shell)
     rcfg = ppo_config(cfg.steps_per_env, fine_tune=warm)
@@ -187,6 +198,7 @@ def train(cfg: TrainConfig) -> dict:
         "decimation": env.cfg.decimation,
         "table61_share": env.cfg.table61_share,
         "rough_share": env.cfg.rough_share,
+        "stab_sigma": list(cfg.stab_sigma) if cfg.stab_sigma else None,
         "wall_s": round(wall, 1),
     }
     if world > 1:
@@ -240,6 +252,9 @@ def cmd_train(args) -> int:
         if not 0.0 <= share <= 1.0:
             print(f"lta-console train: {flag} {share}: a fraction of episodes, 0 to 1")
             return 2
+    if args.stab_sigma and min(args.stab_sigma) <= 0.0:
+        print(f"lta-console train: --stab-sigma {args.stab_sigma}: two positive scales (m, unit vector)")
+        return 2
     s = train(
         TrainConfig(
             out=args.out,
@@ -254,6 +269,7 @@ def cmd_train(args) -> int:
             critic_warmup=args.critic_warmup,
             table61_share=args.table61_share,
             rough_share=args.rough_share,
+            stab_sigma=tuple(args.stab_sigma) if args.stab_sigma else None,
         )
     )
     print(json.dumps({k: v for k, v in s.items() if k in ("sha256", "wall_s", "env_steps")}, indent=1))

@@ -25,7 +25,13 @@ Choices where the thesis is vague (say so, never hide it):
   ψ(‖e‖/σ) = 1 − tanh(‖e‖²/σ²) (a Gaussian-like kernel, slope ∝ e near zero):
   σ_v = 0.5 m/s, σ_p = 0.15 m, σ_θ = 0.5 rad (≈ 4× the thesis' errors).
   ``literal_psi=True`` restores the thesis' form (every PPO run before this change used
-  it). The stability term's ψ(‖αR_B − αR_B^des‖²) and ψ((z_B − z_nom)²) stay as written.
+  it). The stability term's ψ(‖αR_B − αR_B^des‖²) and ψ((z_B − z_nom)²) stay as written
+  by default.
+* The same flatness hides a crouch: ψ((z_B − z_nom)²) = 1 − tanh(Δz⁴) moves by 2e-6 at
+  Δz = 37 mm and the orientation term by 1e-6 at 0.033 rad of pitch, so a PPO fine-tune
+  bought its tracking by sitting 37 mm lower and pitched (issue 14's notes). ``sigma_z``
+  and ``sigma_up`` (None: as written) scale them as the tracking kernels are:
+  ψ(|Δz|/σ_z) and 1 − ψ(‖Δα‖/σ_up).
   Measured with it (3 Table 6.1 seeds, PPO fine-tunes of the shipped policy): θ_err
   0.19-0.22 rad against the shipped 0.23-0.26, v_B_err and falls worse (see the notes).
 """
@@ -55,6 +61,8 @@ class RewardWeights:
     sigma_p: float = 0.15  # m
     sigma_theta: float = 0.5  # rad
     literal_psi: bool = False  # True: ψ(‖e‖²) as eqs 5.7 / 6.20 are written (module docstring)
+    sigma_z: float | None = None  # m; None: ψ((z_B − z_nom)²) as eq 5.9 is written
+    sigma_up: float | None = None  # (unit vector); None: ψ(‖Δα‖²) as eq 5.9 is written
 
 
 @dataclass
@@ -77,8 +85,8 @@ class RewardInputs:
     omega_xy: np.ndarray  # (2,) roll/pitch rates, rad/s
     up_base: np.ndarray  # (3,) αR_B: world up in base axes
     up_des: np.ndarray  # (3,) αR_B^des
-    z: float
-    z_nom: float
+    z: float  # m, the base's height above its feet' mean (reads the same on rough ground)
+    z_nom: float  # m, the same at the home pose
     q_hip: np.ndarray  # (4,) hip angles from home, rad
     p_ee: np.ndarray  # (3,) world
     p_cmd: np.ndarray  # (3,) world
@@ -108,11 +116,13 @@ def reward_terms(x: RewardInputs, w: RewardWeights) -> dict[str, float]:
     stance = np.asarray(x.c_ref, bool)
     du = x.up_base - x.up_des
     dz = x.z - x.z_nom
+    tilt = float(psi(du @ du)) if w.sigma_up is None else float(psi(np.sqrt(du @ du) / w.sigma_up))
+    height = float(psi(dz * dz)) if w.sigma_z is None else float(psi(abs(dz) / w.sigma_z))
     r_stab = (
         float(np.sum(np.square(x.v_feet[stance])))
         + float(x.omega_xy @ x.omega_xy)
-        + (1.0 - float(psi(du @ du)))
-        - float(psi(dz * dz))
+        + (1.0 - tilt)
+        - height
         + float(x.q_hip @ x.q_hip)
     )
     return {"eta": r_eta, "v": r_v, "f": r_f, "stab": r_stab, "e": r_e}

@@ -125,3 +125,20 @@ def test_rough_share_walks_unseen_fractal_terrain() -> None:
         assert plain.terrain_seed is None
         types = plain.sim.model.geom_type
         assert mujoco.mjtGeom.mjGEOM_HFIELD not in set(types.tolist())
+
+
+def test_the_height_term_reads_the_legs_not_the_ground_under_them() -> None:
+    """r_stab's height is the base above its feet' mean: lifting the whole robot (the same
+    stance on higher ground) leaves it; bending the knees lowers it."""
+    env = _One(EnvConfig(), MlpPolicy.load(SHIPPED), seed=0)
+    f = env.ctl.frames
+    q = f.home_q()
+    assert env._height_above_feet(q) == pytest.approx(env.z_nom)
+    up = q.copy()
+    up[2] += 0.3
+    assert env._height_above_feet(up) == pytest.approx(env.z_nom)
+    bent = q.copy()
+    legs = env.ctl.leg_joints
+    bent[f.iq[legs[1::3]]] += 0.2  # thighs
+    bent[f.iq[legs[2::3]]] -= 0.4  # calves (more flexed)
+    assert env._height_above_feet(bent) < env.z_nom - 0.02

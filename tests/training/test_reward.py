@@ -104,3 +104,20 @@ def test_ee_term() -> None:
     tl = reward_terms(x, RewardWeights(literal_psi=True))
     assert tl["e"] == pytest.approx((1 - math.tanh(0.0625)) + (1 - math.tanh(1.0)))
     assert total_reward(t, W) < total_reward(reward_terms(_perfect(), W), W)
+
+
+def test_scaled_stability_kernels_read_a_crouch_and_a_tilt() -> None:
+    """As written, ψ((Δz)²) and ψ(‖Δα‖²) barely see a 37 mm crouch or 0.033 rad of pitch;
+    with σ_z, σ_up they cost what the kernel says (and nothing on a level base at z_nom)."""
+    scaled = RewardWeights(sigma_z=0.05, sigma_up=0.1)
+    assert reward_terms(_perfect(), scaled)["stab"] == -1.0
+    x = _perfect()
+    x.z = x.z_nom - 0.037
+    pitch = 0.033
+    x.up_base = np.array([-math.sin(pitch), 0.0, math.cos(pitch)])
+    du = math.hypot(math.sin(pitch), 1.0 - math.cos(pitch))
+    written = reward_terms(x, W)["stab"]
+    assert written == pytest.approx(-1.0, abs=1e-5)  # the flatness the scales are for
+    want = (1.0 - (1.0 - math.tanh((du / 0.1) ** 2))) - (1.0 - math.tanh((0.037 / 0.05) ** 2))
+    assert reward_terms(x, scaled)["stab"] == pytest.approx(want)
+    assert want - written > 0.5  # r_stab is weighted −5: > 2.5 a tick less reward
