@@ -143,6 +143,12 @@ class LocoManipulationWbc:
         except InfeasibleQPError:
             self.failures += 1
             return np.zeros(kin.nv)
+        # daqp meets the box to its primal tolerance (1e-9 rad/s over, in a fuzz): project
+        # onto it, as WholeBodyIK does, so the joint limits hold exactly
+        x = np.asarray(x)
+        n = self._n_arm
+        np.maximum(x, blo[:n], out=x)
+        np.minimum(x, bhi[:n], out=x)
         dq[self.leg_v] = legs
         dq[self.arm_v] = x
         ik.last_dq = dq

@@ -196,3 +196,28 @@ def test_the_separable_solve_is_the_whole_qp(kin, frames) -> None:
     assert clipped > 20 and active > 100, (clipped, active)
     assert worst < 1e-8, worst
     assert wbc.failures == 0
+
+
+def test_joint_rates_and_positions_stay_inside_their_bounds_exactly(kin, frames) -> None:
+    """Far and twisted EE targets from configurations near the limits: every q̇ inside the
+    solver's joint bounds (no tolerance: daqp's solution is projected onto the box; before,
+    it came out up to 1.3e-9 rad/s over) and every integrated joint inside its limits."""
+    wbc = LocoManipulationWbc(kin, frames)
+    rng = np.random.default_rng(0)
+    over = 0.0
+    for _ in range(25):
+        q = frames.home_q()
+        q[frames.iq] += rng.uniform(-0.5, 0.5, len(frames.iq))
+        q[7:] = np.clip(q[7:], frames.lower, frames.upper)
+        kin.update(q)
+        M = kin.placement(frames.ee)
+        p, R = M.translation + rng.normal(0.0, 0.5, 3), pin.exp3(rng.normal(0.0, 1.5, 3)) @ M.rotation
+        q_ref = q[wbc.leg_v + 1]
+        for _ in range(100):
+            dq = wbc.solve(q, q_ref, np.zeros(12), p, R)
+            lo, hi = wbc.ik.joint_bounds(q)
+            over = max(over, float(np.max(dq[6:] - hi)), float(np.max(lo - dq[6:])))
+            q = kin.integrate(q, dq, 0.002)
+            assert np.all(q[7:] >= frames.lower) and np.all(q[7:] <= frames.upper)
+    assert over <= 0.0, over
+    assert wbc.failures == 0
