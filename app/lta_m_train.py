@@ -27,7 +27,7 @@ import hashlib
 import json
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -56,16 +56,45 @@ class TrainConfig:
     critic_warmup: int | None = None  # None: 20 updates for a warm-started actor, else 0
     table61_share: float = 0.0  # EnvConfig.table61_share
     rough_share: float = 0.0  # EnvConfig.rough_share
-    stab_sigma: tuple[float, float] | None = None  # RewardWeights (sigma_z, sigma_up); None: eq 5.9
+    reward: tuple[tuple[str, float], ...] = ()  # RewardWeights fields changed from their defaults
+
+
+def parse_reward(items: list[str] | None) -> tuple[tuple[str, float], ...]:
+    """``--reward NAME=VALUE`` items → (name, value) pairs of :class:`RewardWeights` fields.
+
+    Raises:
+        ValueError: an item without ``=``, an unknown field (the message lists them) or a
+            value that is not a number.
+    """
+    from dataclasses import fields
+
+    from lta_control.training.reward import RewardWeights
+
+    known = {f.name: f for f in fields(RewardWeights)}
+    out: list[tuple[str, float]] = []
+    for item in items or ():
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise ValueError(f"--reward {item!r}: write NAME=VALUE")
+        if name not in known or known[name].type == "bool":
+            floats = ", ".join(n for n, f in known.items() if f.type != "bool")
+            raise ValueError(f"--reward {item!r}: unknown weight {name!r} (known: {floats})")
+        try:
+            v = float(value)
+        except ValueError:
+            raise ValueError(f"--reward {item!r}: {value!r} is not a number") from None
+        out.append((name, v))
+    try:
+        RewardWeights(**dict(out))
+    except ValueError as exc:
+        raise ValueError(f"--reward: {exc}") from None
+    return tuple(out)
 
 
 def _weights(cfg: TrainConfig):
     from lta_control.training.reward import RewardWeights
 
-    if cfg.stab_sigma is None:
-        return RewardWeights()
-    sz, su = cfg.stab_sigma
-    return RewardWeights(sigma_z=sz, sigma_up=su)
+    return RewardWeights(**dict(cfg.reward))
 
 
 def _start_policy(cfg: TrainConfig) -> tuple[MlpPolicy, bool]:
@@ -198,7 +227,7 @@ def train(cfg: TrainConfig) -> dict:
         "decimation": env.cfg.decimation,
         "table61_share": env.cfg.table61_share,
         "rough_share": env.cfg.rough_share,
-        "stab_sigma": list(cfg.stab_sigma) if cfg.stab_sigma else None,
+        "reward": asdict(env.cfg.weights),
         "wall_s": round(wall, 1),
     }
     if world > 1:
@@ -252,8 +281,10 @@ def cmd_train(args) -> int:
         if not 0.0 <= share <= 1.0:
             print(f"lta-console train: {flag} {share}: a fraction of episodes, 0 to 1")
             return 2
-    if args.stab_sigma and min(args.stab_sigma) <= 0.0:
-        print(f"lta-console train: --stab-sigma {args.stab_sigma}: two positive scales (m, unit vector)")
+    try:
+        reward = parse_reward(args.reward)
+    except ValueError as exc:
+        print(f"lta-console train: {exc}")
         return 2
     s = train(
         TrainConfig(
@@ -269,7 +300,7 @@ def cmd_train(args) -> int:
             critic_warmup=args.critic_warmup,
             table61_share=args.table61_share,
             rough_share=args.rough_share,
-            stab_sigma=tuple(args.stab_sigma) if args.stab_sigma else None,
+            reward=reward,
         )
     )
     print(json.dumps({k: v for k, v in s.items() if k in ("sha256", "wall_s", "env_steps")}, indent=1))

@@ -46,12 +46,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="fraction of episodes on fractal terrain (unseen seeds, Table 6.1's height ratio); default 0",
     )
     p.add_argument(
-        "--stab-sigma",
-        type=float,
-        nargs=2,
-        default=None,
-        metavar=("SIGMA_Z", "SIGMA_UP"),
-        help="scale r_stab's height and tilt kernels, ψ(|Δz|/σ_z), ψ(‖Δα‖/σ_up); default: eq 5.9 as written",
+        "--reward",
+        action="append",
+        metavar="NAME=VALUE",
+        help="a RewardWeights field (lta_control/training/reward.py), e.g. sigma_z=0.05 (repeatable)",
     )
     p.add_argument(
         "--export",

@@ -64,6 +64,15 @@ class RewardWeights:
     sigma_z: float | None = None  # m; None: ψ((z_B − z_nom)²) as eq 5.9 is written
     sigma_up: float | None = None  # (unit vector); None: ψ(‖Δα‖²) as eq 5.9 is written
 
+    def __post_init__(self) -> None:
+        for name in ("sigma_v", "sigma_p", "sigma_theta", "sigma_z", "sigma_up"):
+            v = getattr(self, name)
+            if v is not None and not v > 0.0:
+                raise ValueError(f"RewardWeights.{name} must be > 0, got {v}")
+        for name in ("k_jerk", "k_tau"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"RewardWeights.{name} must be >= 0, got {getattr(self, name)}")
+
 
 @dataclass
 class RewardInputs:

@@ -68,14 +68,41 @@ def test_critic_warmup_leaves_the_actor_as_loaded(tmp_path: Path) -> None:
     path = tmp_path / "init.npz"
     shell.save(path)
     cfg = TrainConfig(
-        out=tmp_path / "run", init=str(path), iterations=2, envs=2, steps_per_env=4, critic_warmup=2
+        out=tmp_path / "run",
+        init=str(path),
+        iterations=2,
+        envs=2,
+        steps_per_env=4,
+        critic_warmup=2,
+        reward=(("sigma_z", 0.05), ("sigma_p", 0.3)),
     )
     s = train(cfg)
+    w = s["env"].cfg.weights  # --reward reaches the environment and the policy's metadata
+    assert (w.sigma_z, w.sigma_p, w.sigma_up) == (0.05, 0.3, None)
     assert [row["actor_frozen"] for row in s["losses"]] == [1.0, 1.0]
     alg = s["runner"].alg
     exported = MlpPolicy.load(tmp_path / "run" / "policy.npz", obs_dim=93, act_dim=15)
+    assert exported.meta["ppo"]["reward"]["sigma_z"] == 0.05
     for W, W0 in zip(exported.weights, shell.weights, strict=True):
         np.testing.assert_array_equal(W.astype(np.float32), W0.astype(np.float32))
     assert alg.learning_rate == 1e-4  # the fine-tune rate (ppo_config)
     assert any(p.grad is not None for p in alg.critic.parameters())
     assert all(p.requires_grad for p in alg.actor.parameters())
+
+
+@pytest.mark.parametrize(
+    "item, says",
+    [
+        ("sigma_z", "NAME=VALUE"),
+        ("w_fly=1", "unknown weight 'w_fly'"),
+        ("literal_psi=1", "unknown weight"),
+        ("sigma_p=wide", "not a number"),
+        ("sigma_z=0", "sigma_z must be > 0"),
+    ],
+)
+def test_a_bad_reward_flag_is_refused_by_name(item: str, says: str, capsys) -> None:
+    from app.cli import main
+
+    assert main(["train", "--reward", item, "--out", "unused"]) == 2
+    out = capsys.readouterr().out
+    assert says in out and item.split("=")[0] in out, out
