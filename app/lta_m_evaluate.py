@@ -50,6 +50,7 @@ SHIPPED = Path(__file__).resolve().parents[1] / "lta_control" / "policies" / "we
 #: from its shoulder (0.87 m at most), pointing or not; read as peak-to-peak (half of these),
 #: every point is within 0.69 m. ``--p-amp`` chooses; the default is the text as written.
 P_AMP_THESIS = (0.3, 0.3, 0.6)
+ARM_LIMIT_BAND = 0.05  # rad: an arm joint this close to a limit counts as at it
 
 
 def experiment(
@@ -137,6 +138,9 @@ def score(tr: dict) -> dict:
         "c_err_avg_pct": c_err,
         "omega_b_err_radps": float(np.mean(w_err)),
         "gaits": gaits,
+        # share of ticks with an arm joint within ARM_LIMIT_BAND of a limit: a policy whose
+        # run leaves the arm stuck there (and so still) falls less without controlling better
+        "arm_at_limit_pct": 100.0 * float(np.mean(tr["arm_limit_margin"] < ARM_LIMIT_BAND)),
     }
 
 

@@ -84,9 +84,10 @@ def run_episode(cfg: RolloutConfig, policy: MlpPolicy | None, commands: CommandF
     obs, expert = [], []
     tr: dict[str, list] = {k: [] for k in ("t", "base_pos", "base_quat", "base_vel", "base_omega", "contact")}
     tr |= {k: [] for k in ("c_ref", "v_cmd", "p_ee", "R_ee", "p_cmd_w", "R_cmd_w", "gait")}
-    tr |= {"p_cmd_true": [], "R_cmd_true": []}
+    tr |= {"p_cmd_true": [], "R_cmd_true": [], "arm_limit_margin": []}
     ws = BaseState(np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(3))
     fell, t_fall = False, None
+    arm_lim = arm_limits(ctl)
     for k in range(n):
         t = k * cfg.dt
         m = sim.read()
@@ -121,7 +122,7 @@ def run_episode(cfg: RolloutConfig, policy: MlpPolicy | None, commands: CommandF
         sim.send(jc)
         sim.advance(cfg.dt)
         ref = ctl.reference
-        _trace(tr, t, m, ctl, ref, cmd)
+        _trace(tr, t, m, ctl, ref, cmd, arm_lim)
         R = quat_matrix(m.base_quat)
         if m.base_pos[2] < cfg.fall_height or np.arccos(np.clip(R[2, 2], -1, 1)) > cfg.fall_tilt:
             fell, t_fall = True, t
@@ -146,7 +147,22 @@ def quat_matrix(qxyzw: np.ndarray) -> np.ndarray:
     )
 
 
-def _trace(tr: dict, t: float, m, ctl: LtaMController, ref, cmd: VelocityCommand) -> None:
+def arm_limits(ctl: LtaMController) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) of the arm's joints, rad, in ``ctl.arm_joints``' order."""
+    f = ctl.frames
+    i = f.iq[ctl.arm_joints] - 7  # the limits are in pinocchio's joint order
+    return f.lower[i].copy(), f.upper[i].copy()
+
+
+def _trace(
+    tr: dict,
+    t: float,
+    m,
+    ctl: LtaMController,
+    ref,
+    cmd: VelocityCommand,
+    arm_lim: tuple[np.ndarray, np.ndarray],
+) -> None:
     tr["t"].append(t)
     tr["base_pos"].append(m.base_pos)
     tr["base_quat"].append(m.base_quat)
@@ -169,6 +185,10 @@ def _trace(tr: dict, t: float, m, ctl: LtaMController, ref, cmd: VelocityCommand
     tr["p_cmd_true"].append(p_t)
     tr["R_cmd_true"].append(R_t)
     tr["gait"].append(ref.gait.value if not ref.kappa else "transition")
+    # How close the arm's measured joints are to their limits (rad; the nearest one): an arm
+    # held at its limits stops moving, and a run can then fall less for that reason alone.
+    qa = m.q[ctl.arm_joints]
+    tr["arm_limit_margin"].append(float(min(np.min(qa - arm_lim[0]), np.min(arm_lim[1] - qa))))
     # The EE pose from the *measured* joints on the true base (what a tracker would see).
     kin, f = ctl.kin, ctl.frames
     qm = ctl._qm.copy()

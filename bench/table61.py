@@ -80,7 +80,12 @@ def run(
                 }
             )
             at = [f"{r['t_fall']:.1f} s ({r['commanded_gait_at_fall']})" for r in reps if r["fell"]]
-            print(f"{exp:10s} {terr:5s} {name:12s} falls {out[-1]['falls']}/{len(seeds)} {at}", flush=True)
+            arm = out[-1]["arm_at_limit_pct"] = float(np.mean([r["arm_at_limit_pct"] for r in reps]))
+            print(
+                f"{exp:10s} {terr:5s} {name:12s} falls {out[-1]['falls']}/{len(seeds)} {at}"
+                f" arm at a limit {arm:.0f} % of ticks",
+                flush=True,
+            )
     return out
 
 

@@ -32,6 +32,34 @@ def test_evaluate_reports_table_6_1_keys() -> None:
     assert r["p_err_m"] != r["p_err_est_frame_m"]
     assert r["duration_s"] == pytest.approx(3.2) or r["fell"]
     assert (r["gait_at_fall"] is None) == (r["commanded_gait_at_fall"] is None) == (not r["fell"])
+    # at none while standing (1 s); stretched to one for the top of the z sinusoid (t ≈ 2.7 s)
+    assert 0.0 < r["arm_at_limit_pct"] < 100.0 * (3.2 - 1.0) / 3.2
+
+
+def test_the_arm_limit_share_reads_each_arm_joint_against_its_own_limits() -> None:
+    """The trace's arm margins use each arm joint's URDF limits (by name, in pinocchio's
+    model), and the score counts the ticks within ARM_LIMIT_BAND of one."""
+    from app.lta_m_evaluate import ARM_LIMIT_BAND, score
+    from app.lta_m_rollout import arm_limits
+    from lta_control.policies.lta_m_controller import LtaMController
+
+    desc = registry.get("b1_z1")
+    ctl = LtaMController(desc, None)
+    lo, hi = arm_limits(ctl)
+    m = ctl.kin.model
+    for k, name in enumerate(desc.arm_joints):
+        iq = m.joints[m.getJointId(name)].idx_q
+        assert (lo[k], hi[k]) == (m.lowerPositionLimit[iq], m.upperPositionLimit[iq]), name
+    tr = {"arm_limit_margin": np.array([0.5, 0.2, ARM_LIMIT_BAND - 1e-3, 0.0])}
+    n = len(tr["arm_limit_margin"])
+    tr |= {
+        "p_ee": np.zeros((n, 3)), "p_cmd_true": np.zeros((n, 3)), "p_cmd_w": np.zeros((n, 3)),
+        "R_ee": np.tile(np.eye(3), (n, 1, 1)), "R_cmd_true": np.tile(np.eye(3), (n, 1, 1)),
+        "R_cmd_w": np.tile(np.eye(3), (n, 1, 1)), "base_quat": np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)),
+        "base_vel": np.zeros((n, 3)), "base_omega": np.zeros((n, 3)), "v_cmd": np.zeros((n, 3)),
+        "contact": np.ones((n, 4), bool), "c_ref": np.ones((n, 4), bool), "gait": ["stand"] * n,
+    }  # fmt: skip
+    assert score(tr)["arm_at_limit_pct"] == 50.0
 
 
 def test_evaluate_names_the_gait_a_run_fell_in(tmp_path) -> None:
