@@ -27,7 +27,7 @@ import hashlib
 import json
 import os
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -66,8 +66,6 @@ def parse_reward(items: list[str] | None) -> tuple[tuple[str, float], ...]:
         ValueError: an item without ``=``, an unknown field (the message lists them) or a
             value that is not a number.
     """
-    from dataclasses import fields
-
     from lta_control.training.reward import RewardWeights
 
     known = {f.name: f for f in fields(RewardWeights)}

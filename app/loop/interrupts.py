@@ -48,9 +48,12 @@ class DeferredSignals:
 
     def deliver(self) -> None:
         """Run the previous handler of each signal noted so far (it may raise)."""
+        self._deliver(self._prev)
+
+    def _deliver(self, handlers: dict[int, Any]) -> None:
         while self.pending:
             sig = self.pending.pop(0)
-            self._prev[sig](sig, None)
+            handlers[sig](sig, None)
 
     def __exit__(
         self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
@@ -59,8 +62,4 @@ class DeferredSignals:
         for sig, handler in prev.items():
             signal.signal(sig, handler)
         if exc_type is None:  # noted in the last tick of a loop that then ended by itself
-            self._prev = prev
-            try:
-                self.deliver()
-            finally:
-                self._prev = {}
+            self._deliver(prev)

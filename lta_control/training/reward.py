@@ -29,7 +29,7 @@ Choices where the thesis is vague (say so, never hide it):
   by default.
 * The same flatness hides a crouch: ψ((z_B − z_nom)²) = 1 − tanh(Δz⁴) moves by 2e-6 at
   Δz = 37 mm and the orientation term by 1e-6 at 0.033 rad of pitch, so a PPO fine-tune
-  bought its tracking by sitting 37 mm lower and pitched (issue 14's notes). ``sigma_z``
+  could sit 37 mm lower and pitched at no cost (issue 14's notes). ``sigma_z``
   and ``sigma_up`` (None: as written) scale them as the tracking kernels are:
   ψ(|Δz|/σ_z) and 1 − ψ(‖Δα‖/σ_up).
   Measured with it (3 Table 6.1 seeds, PPO fine-tunes of the shipped policy): θ_err
