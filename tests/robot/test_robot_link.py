@@ -72,7 +72,7 @@ def test_the_sample_clip_over_zenoh_visits_the_same_strategies_with_comparable_e
     assert link["holds_control"] and link["rtt_ms"]["n"] > 1000 and link["rejected"]["malformed"] == 0
     assert z["paced"]["ticks"] == round(z["sim_time_s"] / 0.002)
     # the robot applied the commands (and ended holding: the replay released control)
-    assert robot_state["commands"] > 0.9 * z["paced"]["ticks"] and robot_state["mode"] == "hold"
+    assert robot_state["commands"] > 0.9 * z["paced"]["ticks"] and robot_state["mode"] == "hold", robot_state
     assert robot_state["holder"] is None
 
 
