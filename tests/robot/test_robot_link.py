@@ -53,10 +53,13 @@ def _backend(robot: RobotSim, **kw) -> ZenohBackend:
 def test_the_sample_clip_over_zenoh_visits_the_same_strategies_with_comparable_errors(
     tmp_path, b1_sample_replay
 ):
-    """Both watchdogs at 300 ms here: this test is about tracking over the link, and a
-    2-core host shared with other work stalls a process past 50 ms now and then (the
-    watchdogs themselves are tested below)."""
-    robot = RobotSim("--watchdog-ms", "300")
+    """Watchdogs relaxed here (robot 1 s, console 300 ms): this test is about tracking
+    over the link, and a 2-core host shared with other work stalls a process past 50 ms
+    now and then (the watchdogs themselves are tested below). At 300 ms on the robot, a
+    fresh-clone suite once ended with the robot in damping: a trip in the last few hundred
+    ms is not re-engaged before the replay releases control, and a release leaves damping
+    as it is (deliberately: only the guard's re-engage or an operator leaves it)."""
+    robot = RobotSim("--watchdog-ms", "1000")
     zr = tmp_path / "zenoh.json"
     p = run_cli("replay", str(CLIP), "--backend", "zenoh", "--connect", robot.endpoint, "--stale-ms", "300",
                 "--report", str(zr))  # fmt: skip
