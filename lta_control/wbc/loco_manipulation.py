@@ -18,7 +18,8 @@ its two parts: no EE or collision row has a leg column (the legs are not on the 
 chain) and the base's columns are fixed at zero, so the legs see only their own unit
 diagonal (eq 6.15) and box bounds — their optimum is the clipped desired rate — and the
 rest is a QP over the arm's joints alone (the EE rows, the collision row when it is
-active, the arm's bounds). Same optimum as the whole QP (:meth:`solve_whole`, checked
+active, the arm's bounds, and the arm posture task that this project adds, see
+``LocoWbcConfig.arm_posture_weight``). Same optimum as the whole QP (:meth:`solve_whole`, checked
 against it in the tests), at a fraction of its assembly cost (bench/lta_m_tick.py).
 """
 
@@ -57,6 +58,19 @@ class LocoWbcConfig:
     #: 0.06 rad of orientation (measured at the home EE); 0.2 keeps the position exact and
     #: the orientation as close as the wrist allows.
     rot_weight: float = 0.2
+    #: Not in the thesis: a weak pull of the arm toward its home posture (a joint-tracking
+    #: task on the six arm joints, ``arm_posture_kp`` of the error per tick, rows weighted
+    #: ``arm_posture_weight``; 0 = off, the thesis' QP). Without it nothing in the QP
+    #: prefers one arm configuration over another, and Table 6.1's p_cmd (±0.6 m in z about
+    #: the nominal EE) leaves the Z1's reach for part of each period. With it, over Table
+    #: 6.1 seeds 0-5, the shipped π_LM's mean p_err fell 13-22 % and θ_err 11-20 % on every
+    #: row (falls 16/24, against 20/24 without: within their seed-to-seed spread).
+    arm_posture_weight: float = 0.3
+    arm_posture_kp: float = 0.01
+    #: m: the posture's weight grows linearly with the EE position error up to this, then
+    #: stays at ``arm_posture_weight`` (0: always full). A reachable target is met within
+    #: a tick (K_p^Cart δt = 1), so there the pull all but vanishes and the EE is exact.
+    arm_posture_full_at_m: float = 0.02
 
 
 class LocoManipulationWbc:
@@ -73,13 +87,22 @@ class LocoManipulationWbc:
             CartesianLogTask(kin, d.ee_frame, c.kp_cart, c.kd_cart, c.dt, rot_weight=c.rot_weight)
         )
         self.leg_task = self.ik.add_task(JointTrackingTask(kin, self.leg_v, c.kp_joint, c.kd_joint, c.dt))
+        rest = np.setdiff1d(np.arange(6, kin.nv), self.leg_v)
+        self.posture_task: JointTrackingTask | None = None
+        if c.arm_posture_weight > 0.0:  # the arm's joints (not a gripper): toward home
+            arm = frames.arm_iv
+            self.posture_task = pt = JointTrackingTask(
+                kin, arm, c.arm_posture_kp, 0.0, c.dt, name="arm_posture", weight=c.arm_posture_weight
+            )
+            pt.q_ref = frames.home_q()[arm + 1]
+            self.ik.add_task(pt)
+            self._posture_cols = np.searchsorted(rest, arm)  # its columns in the arm QP
         self.collision = self.ik.add_constraint(
             CollisionConstraint(kin, d.base_frame, d.ee_frame, c.d_influence, c.d_security, c.collision_xi)
         )
         self.failures = 0
         # the separable form's index sets (module docstring)
         nv = kin.nv
-        rest = np.setdiff1d(np.arange(6, nv), self.leg_v)
         self.arm_v = _as_slice(rest)
         self._n_arm = len(rest)
         self._eps_arm = self.ik.tikhonov * np.eye(self._n_arm)
@@ -106,7 +129,8 @@ class LocoManipulationWbc:
         ik = self.ik
         cons = ik.constraints
         with_collision = len(cons) == 1 and cons[0] is self.collision
-        if len(ik.tasks) != 2 or not (with_collision or not cons):  # composed otherwise: the whole QP
+        n_tasks = 2 if self.posture_task is None else 3
+        if len(ik.tasks) != n_tasks or not (with_collision or not cons):  # composed otherwise: the whole QP
             return self.solve_whole(q, q_ref_legs, dq_legs, p_ref, R_cmd)
         kin = self.kin
         self._set_targets(q, q_ref_legs, dq_legs, p_ref, R_cmd)
@@ -128,6 +152,12 @@ class LocoManipulationWbc:
         H = Ja.T @ Ja
         H += self._eps_arm
         f = -(b @ Ja)
+        pt = self.posture_task
+        if pt is not None:  # its unit-diagonal rows over the arm's columns, weighted
+            w2 = pt.weight * pt.weight
+            k = self._posture_cols
+            H[k, k] += w2
+            f[k] -= w2 * pt.desired_rates(kin)
         blo, bhi = lo[self._arm_b], hi[self._arm_b]
         if with_collision and self._collision_near(kin):
             C, c_lo, c_hi = self.collision.rows(kin, ik.dt)
@@ -158,10 +188,19 @@ class LocoManipulationWbc:
         self, q: np.ndarray, q_ref_legs: np.ndarray, dq_legs: np.ndarray, p_ref: np.ndarray, R_cmd: np.ndarray
     ) -> None:
         """Kinematics at ``q`` and this tick's targets, for either form of the solve."""
-        self.kin.update(q, com=False)  # no CoM task or constraint here (§6.2.2)
+        kin = self.kin
+        kin.update(q, com=False)  # no CoM task or constraint here (§6.2.2)
         self.leg_task.q_ref = q_ref_legs
         self.leg_task.dq = dq_legs
         self.ee_task.set_target(p_ref, R_cmd)
+        pt, c = self.posture_task, self.config
+        if pt is not None:
+            w = c.arm_posture_weight
+            if c.arm_posture_full_at_m > 0.0:
+                pe = kin.placement(self.ee_task.fid).translation
+                dx, dy, dz = float(p_ref[0] - pe[0]), float(p_ref[1] - pe[1]), float(p_ref[2] - pe[2])
+                w *= min(1.0, math.sqrt(dx * dx + dy * dy + dz * dz) / c.arm_posture_full_at_m)
+            pt.weight = w
 
     def _collision_near(self, kin: KinematicModel) -> bool:
         """Whether the EE is inside the collision constraint's influence distance (its row

@@ -14,7 +14,7 @@ from lta_control.model.robot_frames import RobotFrames
 from lta_control.policies.ee_command import pointing_rotation
 from lta_control.wbc.constraints import CollisionConstraint
 from lta_control.wbc.kinematics import KinematicModel
-from lta_control.wbc.loco_manipulation import LocoManipulationWbc
+from lta_control.wbc.loco_manipulation import LocoManipulationWbc, LocoWbcConfig
 from lta_control.wbc.tasks import CartesianLogTask, JointTrackingTask
 from robots import registry
 
@@ -83,18 +83,19 @@ def test_cartesian_log_task_jacobian_and_error(kin, frames, desc, seed: int) -> 
     np.testing.assert_allclose(e_rot, M.rotation @ np.array([0.05, 0.0, -0.04]), atol=1e-9)
 
 
-def test_joint_tracking_rows_by_hand(kin, frames) -> None:
+@pytest.mark.parametrize("weight", [1.0, 0.3])
+def test_joint_tracking_rows_by_hand(kin, frames, weight: float) -> None:
     q = frames.home_q()
     kin.update(q)
     legs = np.concatenate([frames.leg_iv[k] for k in ("FL", "FR", "RL", "RR")])
-    t = JointTrackingTask(kin, legs, kp=0.45, kd=0.001, dt=0.002)
+    t = JointTrackingTask(kin, legs, kp=0.45, kd=0.001, dt=0.002, weight=weight)
     t.q_ref = q[legs + 1] + 0.01
     t.dq = np.full(12, 2.0)
     A, b = t.rows(kin)
     assert A.shape == (12, kin.nv)
-    np.testing.assert_array_equal(A[:, legs], np.eye(12))
+    np.testing.assert_array_equal(A[:, legs], weight * np.eye(12))
     assert np.count_nonzero(A) == 12  # arm and base columns are zero (S of eq 6.15)
-    np.testing.assert_allclose(b, 0.45 * 0.01 / 0.002 - 0.001 * 2.0)
+    np.testing.assert_allclose(b, weight * (0.45 * 0.01 / 0.002 - 0.001 * 2.0))
     H1, f1 = np.zeros((kin.nv, kin.nv)), np.zeros(kin.nv)
     t.accumulate(kin, H1, f1)
     np.testing.assert_allclose(H1, A.T @ A)
@@ -156,12 +157,14 @@ def test_targets_about_the_nominal_ee_are_reached_pointing(kin, frames, offset) 
     assert wbc.failures == 0
 
 
-def test_the_separable_solve_is_the_whole_qp(kin, frames) -> None:
+@pytest.mark.parametrize("posture", [0.0, 0.3])
+def test_the_separable_solve_is_the_whole_qp(kin, frames, posture: float) -> None:
     """With the base locked the legs and the arm decouple: ``solve`` (legs clipped in closed
     form, an arm-only QP) gives the whole QP's optimum (``solve_whole``): at random
     configurations (leg rates at their bounds), and along a reach into the base (the
-    collision row binding)."""
-    wbc = LocoManipulationWbc(kin, frames)
+    collision row binding). With and without the arm posture task."""
+    wbc = LocoManipulationWbc(kin, frames, LocoWbcConfig(arm_posture_weight=posture))
+    assert (wbc.posture_task is not None) == (posture > 0.0)
     rng = np.random.default_rng(7)
     clipped = 0
     worst = 0.0
@@ -221,3 +224,41 @@ def test_joint_rates_and_positions_stay_inside_their_bounds_exactly(kin, frames)
             assert np.all(q[7:] >= frames.lower) and np.all(q[7:] <= frames.upper)
     assert over <= 0.0, over
     assert wbc.failures == 0
+
+
+def test_the_arm_posture_pull_grows_with_the_ee_error_and_vanishes_at_the_target(kin, frames) -> None:
+    """The posture's weight is arm_posture_weight · min(1, |e_p| / arm_posture_full_at_m):
+    by hand at several EE errors; one tick toward a target a few cm off differs with and
+    without it; and a reachable target, held 2 s from an arm 0.8 rad off home, ends where the
+    thesis' QP (posture off) ends, the EE exact."""
+    cfg = LocoWbcConfig()
+    assert cfg.arm_posture_weight > 0.0 and cfg.arm_posture_full_at_m > 0.0  # on by default
+    on = LocoManipulationWbc(kin, frames)
+    off = LocoManipulationWbc(kin, frames, LocoWbcConfig(arm_posture_weight=0.0))
+    assert off.posture_task is None
+    arm = frames.arm_iv + 1
+    q0 = frames.home_q()
+    q0[arm] += np.array([0.4, 0.3, -0.3, 0.3, 0.3, 0.3])
+    kin.update(q0)
+    M = kin.placement(frames.ee)
+    p0, R0 = M.translation.copy(), M.rotation.copy()
+    q_ref = q0[on.leg_v + 1].copy()
+    for d in (0.0, 0.005, 0.01, 0.03, 0.05, 0.2):
+        p = p0 + np.array([d, 0.0, 0.0])
+        dq_on = on.solve(q0, q_ref, np.zeros(12), p, R0).copy()
+        w = cfg.arm_posture_weight * min(1.0, d / cfg.arm_posture_full_at_m)
+        assert on.posture_task.weight == pytest.approx(w, abs=1e-12), d
+        dq_off = off.solve(q0, q_ref, np.zeros(12), p, R0)
+        if d == 0.03:  # (from ~5 cm on every arm rate is at its bound, with or without it)
+            assert np.linalg.norm(dq_on - dq_off) > 1e-3, d  # the pull is there
+    ends = []
+    for wbc in (on, off):
+        q = q0.copy()
+        for _ in range(1000):
+            q = kin.integrate(q, wbc.solve(q, q_ref, np.zeros(12), p0, R0), 0.002)
+        kin.update(q)
+        e = wbc.ee_task.error(kin)
+        assert np.linalg.norm(e[:3]) < 1e-4 and np.linalg.norm(e[3:]) < 1e-3
+        ends.append(q[arm])
+    np.testing.assert_allclose(ends[0], ends[1], atol=1e-3)
+    assert on.failures == off.failures == 0

@@ -16,7 +16,8 @@ class JointTrackingTask(Task):
     rates) are in ``v_idx`` order; q is read from the IK model at ``v_idx + 1`` (q has one
     more entry than q̇ for the free flyer's quaternion). Thesis gains: K_p = 0.45
     (dimensionless: the fraction of the error asked for per tick), K_d = 0.001 s.
-    Structured: adds to the diagonal of H directly (unit weight, eq 6.13).
+    Structured: adds to the diagonal of H directly (eq 6.13's unit weight by default;
+    ``weight`` w scales the rows, so w² is added to H).
     """
 
     structured = True
@@ -29,8 +30,10 @@ class JointTrackingTask(Task):
         kd: float = 0.001,
         dt: float = 0.002,
         name: str = "joint_tracking",
+        weight: float = 1.0,
     ) -> None:
         self.name = name
+        self.weight = float(weight)
         self.v_idx = np.asarray(v_idx, dtype=int)
         self.q_idx = self.v_idx + 1
         self.kp, self.kd, self.dt = float(kp), float(kd), float(dt)
@@ -44,8 +47,10 @@ class JointTrackingTask(Task):
         return self.kp * (self.q_ref - kin.q[self.q_idx]) / self.dt - self.kd * self.dq
 
     def rows(self, kin: KinematicModel) -> tuple[np.ndarray, np.ndarray]:
-        return self._S, self.desired_rates(kin)
+        w = self.weight
+        return self._S * w, self.desired_rates(kin) * w
 
     def accumulate(self, kin: KinematicModel, H: np.ndarray, f: np.ndarray) -> None:
-        H[self.v_idx, self.v_idx] += 1.0
-        f[self.v_idx] -= self.desired_rates(kin)
+        w2 = self.weight * self.weight
+        H[self.v_idx, self.v_idx] += w2
+        f[self.v_idx] -= w2 * self.desired_rates(kin)
