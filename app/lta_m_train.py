@@ -57,6 +57,8 @@ class TrainConfig:
     table61_share: float = 0.0  # EnvConfig.table61_share
     rough_share: float = 0.0  # EnvConfig.rough_share
     reward: tuple[tuple[str, float], ...] = ()  # RewardWeights fields changed from their defaults
+    init_std: float | None = None  # ppo_config's (normalised action units; None: its default)
+    min_std: float = 0.2  # Table 5.2
 
 
 def parse_reward(items: list[str] | None) -> tuple[tuple[str, float], ...]:
@@ -175,7 +177,7 @@ def train(cfg: TrainConfig) -> dict:
         weights=_weights(cfg),
     )
     env = LtaMVecEnv(env_cfg, shell)
-    rcfg = ppo_config(cfg.steps_per_env, fine_tune=warm)
+    rcfg = ppo_config(cfg.steps_per_env, fine_tune=warm, init_std=cfg.init_std, min_std=cfg.min_std)
     runner = _runner_class()(env, rcfg, log_dir=str(cfg.out), device=device)
     ckpts = sorted(cfg.out.glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
     if cfg.resume and ckpts:
@@ -226,6 +228,7 @@ def train(cfg: TrainConfig) -> dict:
         "table61_share": env.cfg.table61_share,
         "rough_share": env.cfg.rough_share,
         "reward": asdict(env.cfg.weights),
+        "std": {"init": rcfg["actor"]["distribution_cfg"]["init_std"], "min": cfg.min_std},
         "wall_s": round(wall, 1),
     }
     if world > 1:
@@ -281,6 +284,7 @@ def cmd_train(args) -> int:
             return 2
     try:
         reward = parse_reward(args.reward)
+        ppo_config(init_std=args.init_std, min_std=args.min_std)  # validates them
     except ValueError as exc:
         print(f"lta-console train: {exc}")
         return 2
@@ -299,6 +303,8 @@ def cmd_train(args) -> int:
             table61_share=args.table61_share,
             rough_share=args.rough_share,
             reward=reward,
+            init_std=args.init_std,
+            min_std=args.min_std,
         )
     )
     print(json.dumps({k: v for k, v in s.items() if k in ("sha256", "wall_s", "env_steps")}, indent=1))

@@ -58,6 +58,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="RUN/model_N.pt",
         help="write that checkpoint's actor as RUN/policy_N.npz and exit (no training)",
     )
+    p.add_argument(
+        "--init-std",
+        type=float,
+        default=None,
+        help="the policy's initial action std, normalised units (default: 0.25 fine-tuning, 1 from scratch)",
+    )
+    p.add_argument(
+        "--min-std", type=float, default=0.2, help="the policy's action std floor (Table 5.2: 0.2)"
+    )
     p.add_argument("--bc-data", type=Path, nargs="*", help="imitation data .npz (app.lta_m_imitation)")
 
 

@@ -13,8 +13,24 @@ from __future__ import annotations
 from lta_control.policies.mlp_policy import HIDDEN
 
 
-def ppo_config(num_steps_per_env: int = 400, fine_tune: bool = False, save_interval: int = 10) -> dict:
-    init_std = 0.25 if fine_tune else 1.0
+def ppo_config(
+    num_steps_per_env: int = 400,
+    fine_tune: bool = False,
+    save_interval: int = 10,
+    init_std: float | None = None,
+    min_std: float = 0.2,
+) -> dict:
+    """``init_std`` (None: 0.25 fine-tuning, else 1) and ``min_std`` (Table 5.2: 0.2) are in
+    normalised action units. A BC actor's own error is ~0.1 of them (validation MSE 0.011),
+    so Table 5.2's floor explores at twice the precision it was cloned to.
+
+    Raises:
+        ValueError: not 0 < min_std <= init_std <= 2.
+    """
+    if init_std is None:
+        init_std = max(0.25 if fine_tune else 1.0, min_std)
+    if not 0.0 < min_std <= init_std <= 2.0:
+        raise ValueError(f"policy std: need 0 < min_std <= init_std <= 2, got {min_std}, {init_std}")
     return {
         "num_steps_per_env": num_steps_per_env,
         "save_interval": save_interval,
@@ -44,7 +60,7 @@ def ppo_config(num_steps_per_env: int = 400, fine_tune: bool = False, save_inter
             "distribution_cfg": {
                 "class_name": "GaussianDistribution",
                 "init_std": init_std,
-                "std_range": (0.2, 2.0),  # Table 5.2: minimum policy std 0.2
+                "std_range": (min_std, 2.0),  # Table 5.2: minimum policy std 0.2
             },
         },
         "critic": {

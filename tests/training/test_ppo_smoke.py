@@ -75,6 +75,8 @@ def test_critic_warmup_leaves_the_actor_as_loaded(tmp_path: Path) -> None:
         steps_per_env=4,
         critic_warmup=2,
         reward=(("sigma_z", 0.05), ("sigma_p", 0.3)),
+        init_std=0.1,
+        min_std=0.05,
     )
     s = train(cfg)
     w = s["env"].cfg.weights  # --reward reaches the environment and the policy's metadata
@@ -83,6 +85,10 @@ def test_critic_warmup_leaves_the_actor_as_loaded(tmp_path: Path) -> None:
     alg = s["runner"].alg
     exported = MlpPolicy.load(tmp_path / "run" / "policy.npz", obs_dim=93, act_dim=15)
     assert exported.meta["ppo"]["reward"]["sigma_z"] == 0.05
+    assert exported.meta["ppo"]["std"] == {"init": 0.1, "min": 0.05}  # --init-std / --min-std
+    dist = s["runner"].alg.actor.distribution
+    assert dist.std_range[0] == 0.05
+    assert float(dist.std_param.detach().mean()) == pytest.approx(0.1)  # the actor was frozen
     for W, W0 in zip(exported.weights, shell.weights, strict=True):
         np.testing.assert_array_equal(W.astype(np.float32), W0.astype(np.float32))
     assert alg.learning_rate == 1e-4  # the fine-tune rate (ppo_config)
@@ -106,3 +112,13 @@ def test_a_bad_reward_flag_is_refused_by_name(item: str, says: str, capsys) -> N
     assert main(["train", "--reward", item, "--out", "unused"]) == 2
     out = capsys.readouterr().out
     assert says in out and item.split("=")[0] in out, out
+
+
+@pytest.mark.parametrize(
+    "argv", [["--min-std", "0"], ["--init-std", "0.1", "--min-std", "0.2"], ["--init-std", "3"]]
+)
+def test_a_bad_policy_std_is_refused(argv: list[str], capsys) -> None:
+    from app.cli import main
+
+    assert main(["train", *argv, "--out", "unused"]) == 2
+    assert "min_std <= init_std" in capsys.readouterr().out
