@@ -96,7 +96,15 @@ class LocoManipulationWbc:
             )
             pt.q_ref = frames.home_q()[arm + 1]
             self.ik.add_task(pt)
-            self._posture_cols = np.searchsorted(rest, arm)  # its columns in the arm QP
+            cols = np.searchsorted(rest, arm)  # its columns in the arm QP, and q's entries
+            self._post_cols, self._post_q = _as_slice(cols), _as_slice(arm + 1)
+            n = len(rest)
+            self._post_diag = (
+                slice(int(cols[0]) * (n + 1), int(cols[-1]) * (n + 1) + 1, n + 1)
+                if isinstance(self._post_cols, slice)
+                else cols * (n + 1)
+            )  # H's diagonal entries of those columns, in H.flat
+            self._post_err = np.empty(len(arm))
         self.collision = self.ik.add_constraint(
             CollisionConstraint(kin, d.base_frame, d.ee_frame, c.d_influence, c.d_security, c.collision_xi)
         )
@@ -153,11 +161,13 @@ class LocoManipulationWbc:
         H += self._eps_arm
         f = -(b @ Ja)
         pt = self.posture_task
-        if pt is not None:  # its unit-diagonal rows over the arm's columns, weighted
+        if pt is not None and pt.weight > 0.0:  # unit-diagonal rows on the arm's columns, weighted
             w2 = pt.weight * pt.weight
-            k = self._posture_cols
-            H[k, k] += w2
-            f[k] -= w2 * pt.desired_rates(kin)
+            H.flat[self._post_diag] += w2
+            e = self._post_err  # w² · desired_rates (its K_d is 0: no q̇ term)
+            np.subtract(pt.q_ref, kin.q[self._post_q], out=e)
+            e *= w2 * pt.kp / pt.dt
+            f[self._post_cols] -= e
         blo, bhi = lo[self._arm_b], hi[self._arm_b]
         if with_collision and self._collision_near(kin):
             C, c_lo, c_hi = self.collision.rows(kin, ik.dt)
