@@ -11,7 +11,9 @@ The first second is standing (commands ramp in over it). Duration 11 s.
 
 ``--locomotion lta-m``: legs from the shipped π_LM; ``kinematic``: legs from the
 model-based kinematic walker (its set-points as pure-PD targets) — both through the same
-Kalman filter + loco-manipulation WBC for the arm, so the rows differ only in the legs.
+Kalman filter + loco-manipulation WBC for the arm, so the rows differ in the legs and in
+one setting: under the walker's legs the WBC's arm posture task is off
+(``KINEMATIC_ARM_POSTURE``).
 
 Report keys (means over the run, truth from the simulator): ``fell``, ``p_err_m``
 (‖p_EE − p_cmd‖), ``theta_err_rad`` (‖log(R_cmd R_EEᵀ)‖), with M_cmd placed on the *true*
@@ -51,6 +53,12 @@ SHIPPED = Path(__file__).resolve().parents[1] / "lta_control" / "policies" / "we
 #: every point is within 0.69 m. ``--p-amp`` chooses; the default is the text as written.
 P_AMP_THESIS = (0.3, 0.3, 0.6)
 ARM_LIMIT_BAND = 0.05  # rad: an arm joint this close to a limit counts as at it
+#: The loco WBC's arm posture weight under the kinematic walker's legs: off. Over Table 6.1
+#: seeds 0-5 the walker fell in 23 of 24 runs with π_LM's default (0.3; all six constant /
+#: flat runs in hop at 9.9-10.0 s), 8 with 0.1, and 9 with none (measured 2026-12-18).
+#: Why the posture's arm motion upsets the walker's hop is not understood (its IK keeps the
+#: arm welded at the start pose either way); π_LM's falls did not rise with it (16 vs 20).
+KINEMATIC_ARM_POSTURE = 0.0
 
 
 def experiment(
@@ -174,6 +182,7 @@ def evaluate(
         seed=seed,
         beta=1.0 if pol is None else 0.0,
         sim_factory=sim_factory,
+        arm_posture_weight=None if pol is not None else KINEMATIC_ARM_POSTURE,
     )
     if len(p_amp) != 3 or min(p_amp) < 0.0:
         raise ValueError(f"--p-amp {list(p_amp)}: three amplitudes x y z in m, none negative")

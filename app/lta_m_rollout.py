@@ -10,7 +10,7 @@ mix of both; every tick can be recorded as (o_LM, expert a_LM) for behaviour clo
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
@@ -21,7 +21,7 @@ from lta_control.gait.gait_table import Gait
 from lta_control.gait.scheduler import VelocityCommand
 from lta_control.policies.ee_command import ee_position_world, ee_target_world, rot_z
 from lta_control.policies.kinematic_walker import KinematicWalker
-from lta_control.policies.lta_m_controller import LtaMController, SensorInputs
+from lta_control.policies.lta_m_controller import LtaMConfig, LtaMController, SensorInputs
 from lta_control.policies.mlp_policy import MlpPolicy
 from lta_control.types import BaseState, ImuSample, JointCommand
 from robots import registry
@@ -46,6 +46,8 @@ class RolloutConfig:
     fall_height: float = 0.3  # m: base below this (or tilted past fall_tilt) = fallen
     fall_tilt: float = 0.8  # rad
     sim_factory: Callable[..., MujocoSim] | None = None
+    #: the loco WBC's arm posture weight (``LocoWbcConfig.arm_posture_weight``); None: its default
+    arm_posture_weight: float | None = None
     log: dict = field(default_factory=dict)
 
 
@@ -65,7 +67,10 @@ def run_episode(cfg: RolloutConfig, policy: MlpPolicy | None, commands: CommandF
     traces the evaluation scores (see ``app/lta_m_evaluate.py``)."""
     desc = registry.get(cfg.robot)
     rng = np.random.default_rng(cfg.seed)
-    ctl = LtaMController(desc, policy)
+    lcfg = LtaMConfig()
+    if cfg.arm_posture_weight is not None:
+        lcfg = replace(lcfg, wbc=replace(lcfg.wbc, arm_posture_weight=cfg.arm_posture_weight))
+    ctl = LtaMController(desc, policy, lcfg)
     f = ctl.frames
     q0 = f.home_q()
     q0[f.iq] += rng.uniform(-0.02, 0.02, len(f.iq))

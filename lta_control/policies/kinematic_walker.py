@@ -19,6 +19,8 @@ Per tick (500 Hz):
   ``k_v (v_cmd − v_est)`` (the PD-driven body otherwise outruns the plan by ~15 %
   at 0.8 m/s): position target integrated on a short leash, height at the nominal
   stance height, roll and pitch level, yaw integrated;
+* the base's roll and pitch targets lean against the measured roll and pitch rates
+  (``attitude_damping``, see below);
 * the arm is welded to the base (6-DoF halt relative to the base frame, eq 3.12):
   it holds its pose while walking;
 * a quasi-static gravity feed-forward over the planned stance feet is added to the PD.
@@ -38,6 +40,19 @@ starts each swing from its own touchdown target, not from this walker's hold; fe
 the hold back (so the swing starts at the real foot) looked right but measured worse
 (bench/gait_transitions.py, 0.4 m/s²: bio 90 % → 30 % success, fixed trot at 1 m/s²
 100 % → 70 %), so it is not done.
+
+Attitude damping (not in the thesis). The base's roll and pitch target is level, and the
+slow base pull-in means the real body's tilt only reaches the set-points through the
+legs' PD springs. Table 5.1's amble stands on two same-side feet for 40 % of each cycle
+(φ ∈ [0.30, 0.50] left, [0.80, 1.0] right); in it the body rolled in a slow (~0.5 Hz)
+growing oscillation and fell over in 5-7 s at every speed tried (0.3, 0.75 m/s; seeds
+0-3). Tilting the base target by −k·ω (ω: measured roll/pitch rate, body frame) damps
+that mode. Measured (8 s ramps, seeds 0-3): with k = 0.05 s no amble falls (max roll
+0.80 → 0.09 rad), trot's max roll 0.08 → 0.065 rad with its speed error within
+±0.005 m/s and its stride CV 0.11 → 0.09 (0.5 m/s); k = 0.1 s damps more but raised the
+trot's stride CV to 0.14. In Table 6.1's runs (legs as pure-PD targets, arm moving),
+k = 0.05 kept the falls at 9 of 24 (seeds 0-5) where k = 0.1 raised them to 15. A tilt
+against the angle itself (k_p = 1) also held the amble but doubled the bound's error.
 """
 
 from __future__ import annotations
@@ -90,6 +105,9 @@ class WalkerConfig:
     base_feedback: float = 0.005
     velocity_feedback: float = 1.0
     velocity_feedback_limit: float = 0.15  # m/s (rad/s: twice this)
+    #: s: the base target tilts against the measured roll and pitch rates (body frame) by
+    #: this times the rate (0: off). See the module docstring ("attitude damping").
+    attitude_damping: float = 0.05
     scheduler: dict = field(default_factory=dict)  # SchedulerConfig overrides (method, ...)
 
 
@@ -247,7 +265,10 @@ class KinematicWalker:
         self.base_ref[2] = self.nominal_height
         v6 = self._v6
         v6[0], v6[1], v6[5] = vx, vy, wz
-        self.base_task.set_target(self.base_ref, _rz(self.yaw_ref), v6)
+        R_ref = _rz(self.yaw_ref)
+        if cfg.attitude_damping > 0.0:
+            R_ref = R_ref @ _tilt_against(state, cfg.attitude_damping)
+        self.base_task.set_target(self.base_ref, R_ref, v6)
         # Feet: stance held at the measured touchdown point, swing on the BGS trajectory.
         feet = None
         stance_fids = []
@@ -288,6 +309,17 @@ class KinematicWalker:
 def _rz(yaw: float) -> np.ndarray:
     c, s = np.cos(yaw), np.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _tilt_against(state: BaseState, k_s: float) -> np.ndarray:
+    """Rotation by −k_s·(ω_x, ω_y) about the body's x and y axes (ω: the measured base
+    rate in the body frame, rad/s; k_s in s): small, so the x-then-y order does not matter."""
+    x, y, z, w = state.quat_xyzw.tolist()
+    wx, wy, wz = state.ang_vel.tolist()
+    # body-frame rate ω_b = Rᵀ ω_world, the first two rows of Rᵀ written out
+    bx = (1 - 2 * (y * y + z * z)) * wx + 2 * (x * y + z * w) * wy + 2 * (x * z - y * w) * wz
+    by = 2 * (x * y - z * w) * wx + (1 - 2 * (x * x + z * z)) * wy + 2 * (y * z + x * w) * wz
+    return pin.exp3(np.array([-k_s * bx, -k_s * by, 0.0]))
 
 
 def _capped(cmd: VelocityCommand, caps: tuple[float, float]) -> VelocityCommand:

@@ -15,6 +15,7 @@ import pytest
 from app.cli import main
 from app.velocity_profile import load_csv, parse
 from app.walk import WalkConfig, run_walk
+from lta_control.policies.kinematic_walker import WalkerConfig
 
 
 def walk(gait: str, profile: str, duration: float, **kw) -> dict:
@@ -47,6 +48,21 @@ def test_trot_turns_at_half_a_radian_per_second(tmp_path):
     assert r["heading_change_rad"] == pytest.approx(2.5, rel=0.2)
     assert r["distance_m"] < 0.3  # turning on the spot
     assert r["max_roll_rad"] < 0.25
+
+
+def test_amble_holds_at_0_75_mps_with_attitude_damping_and_rolls_over_without():
+    # Table 5.1's amble stands on two same-side feet for 40 % of each cycle. Without the
+    # walker's attitude damping the body rolls in a slow growing oscillation and falls
+    # (at ~5.3 s on this seed); with it, it walks the whole ramp level.
+    r = walk("amble", "ramp:0.75:0.5", 8.0, seed=0)
+    assert not r["fell"], r
+    assert r["max_roll_rad"] < 0.2
+    # commanded: 0.75 m/s x (1.5 + 2.5) s (the two ramps' halves + the hold) = 3.0 m; the
+    # amble outruns it (3.9 m on this seed: its median speed error is 0.16 m/s)
+    assert r["distance_m"] == pytest.approx(3.0, rel=0.35)
+    off = WalkerConfig(attitude_damping=0.0)
+    r0 = walk("amble", "ramp:0.75:0.5", 8.0, seed=0, walker=off)
+    assert r0["fell"] and r0["max_roll_rad"] > 0.5, r0
 
 
 def test_estimator_drift_over_20_s_of_trotting():
