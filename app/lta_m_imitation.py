@@ -120,14 +120,27 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--arm-amp", type=float, nargs=3, default=(0.15, 0.15, 0.15), help="p_cmd amplitudes x y z, m"
     )
+    p.add_argument(
+        "--arm-posture",
+        type=float,
+        help="the loco WBC's arm posture weight during collection (default: LocoWbcConfig's; "
+        "0 = off, as under the walker's legs in evaluate)",
+    )
     a = p.parse_args(argv)
+    if a.arm_posture is not None and not a.arm_posture >= 0.0:
+        p.error(f"--arm-posture {a.arm_posture}: a weight >= 0")
     pol = MlpPolicy.load(a.policy) if a.policy else None
     obs, exp = [], []
     t0 = time.time()
     for ep in range(a.episodes):
         rng = np.random.default_rng(a.seed * 1000 + ep)
         cfg = RolloutConfig(
-            duration_s=a.duration, seed=a.seed * 1000 + ep, beta=a.beta, action_noise=a.noise, record=True
+            duration_s=a.duration,
+            seed=a.seed * 1000 + ep,
+            beta=a.beta,
+            action_noise=a.noise,
+            record=True,
+            arm_posture_weight=a.arm_posture,
         )
         pool = tuple(Gait(g) for g in a.gaits)
         if a.schedule == "cycled":

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from app.lta_m_imitation import GAIT_POOL, cycled_commands, sampled_commands
+from app.lta_m_imitation import GAIT_POOL, cycled_commands, main, sampled_commands
 from lta_control.gait.gait_table import Gait
 
 
@@ -37,3 +38,11 @@ def test_sampled_schedule_keeps_to_its_gait_pool() -> None:
     at = sampled_commands(np.random.default_rng(0), 8.0, pool, v_max=0.8)
     gaits = {at(t)[0].gait for t in np.arange(0.0, 8.0, 0.05)}
     assert gaits <= {Gait.stand, *pool} and gaits & set(pool)
+
+
+def test_a_negative_arm_posture_weight_is_refused_by_name(tmp_path, capsys) -> None:
+    with pytest.raises(SystemExit) as e:
+        main(["--episodes", "1", "--out", str(tmp_path / "d.npz"), "--arm-posture", "-0.1"])
+    assert e.value.code == 2
+    assert "--arm-posture -0.1" in capsys.readouterr().err
+    assert not (tmp_path / "d.npz").exists()
