@@ -53,12 +53,22 @@ class RolloutConfig:
 
 def expert_action(ctl: LtaMController, cmd: JointCommand, sim_half_period: float = 0.001) -> np.ndarray:
     """The walker's set-point, velocity and feed-forward as one pure-PD leg target:
-    ``q + q̇_d Δ + (τ_ff + K_d q̇_d) / K_p`` (same torque at the current state), Δp_ref = 0."""
+    ``q + q̇_d Δ + (τ_ff + K_d q̇_d) / K_p`` (same torque at the current state), Δp_ref = 0,
+    clipped to the legs' joint range.
+
+    The clip: a backend holds a PD target inside the joint range (``MujocoSim.send``), so a
+    target beyond it runs as the limit. Unclipped, a few ticks of some episodes (bursts of
+    5-14 ticks in 3 of 6 files of 35-67 k samples) gave targets of up to 131 rad, on three
+    legs at once (a spike of the walker's rates or feed-forward; not traced further), and as
+    labels they dominated the behaviour-cloning loss (train MSE 0.7 against 0.01).
+    """
     legs = ctl.leg_joints
     a = np.zeros(ctl.actions.dim)
     kp, kd = ctl.kp[legs], ctl.kd[legs]
     dq = cmd.dq[legs]
-    a[ctl.actions.q_ref] = cmd.q[legs] + dq * sim_half_period + (cmd.tau_ff[legs] + kd * dq) / kp
+    lo, hi = ctl.leg_range
+    q_ref = cmd.q[legs] + dq * sim_half_period + (cmd.tau_ff[legs] + kd * dq) / kp
+    a[ctl.actions.q_ref] = np.minimum(np.maximum(q_ref, lo), hi)
     return a
 
 

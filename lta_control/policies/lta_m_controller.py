@@ -116,6 +116,11 @@ class LtaMController:
         self.obs_joints = np.array([i for i, n in enumerate(names) if n != desc.gripper_joint])
         self.leg_joints = np.array([names.index(n) for n in desc.leg_joints])
         self.arm_joints = np.array([names.index(n) for n in desc.arm_joints])
+        #: (lower, upper) position limits of the leg joints, rad, in ``leg_joints`` order
+        self.leg_range = (
+            np.array([desc.joints[i].lower for i in self.leg_joints]),
+            np.array([desc.joints[i].upper for i in self.leg_joints]),
+        )
         self.layout = ObservationLayout(len(self.obs_joints))
         self._obs_s, self._leg_s = _as_slice(self.obs_joints), _as_slice(self.leg_joints)  # per-tick views
         self.actions = ActionLayout(len(self.leg_joints))

@@ -46,3 +46,29 @@ def test_a_negative_arm_posture_weight_is_refused_by_name(tmp_path, capsys) -> N
     assert e.value.code == 2
     assert "--arm-posture -0.1" in capsys.readouterr().err
     assert not (tmp_path / "d.npz").exists()
+
+
+def test_expert_labels_stay_inside_the_leg_joint_range() -> None:
+    from app.lta_m_rollout import expert_action
+    from lta_control.policies.lta_m_controller import LtaMController
+    from lta_control.types import JointCommand
+    from robots import registry
+
+    ctl = LtaMController(registry.get("b1_z1"), None)
+    n = len(ctl.desc.joints)
+    legs = ctl.leg_joints
+    lo, hi = ctl.leg_range
+    q = np.array([j.home for j in ctl.desc.joints])
+    tau = np.zeros(n)
+    tau[legs[:6]] = 4.0e4  # a feed-forward spike on two legs, N m
+    tau[legs[6:9]] = -4.0e4
+    a = expert_action(ctl, JointCommand(q=q, dq=np.zeros(n), tau_ff=tau, kp=ctl.kp, kd=ctl.kd))
+    q_ref = a[ctl.actions.q_ref]
+    np.testing.assert_array_equal(q_ref[:6], hi[:6])
+    np.testing.assert_array_equal(q_ref[6:9], lo[6:9])
+    # an ordinary command passes through unchanged: q + (τ_ff + K_d q̇) / K_p
+    tau[:] = 0.0
+    tau[legs] = 3.0
+    a = expert_action(ctl, JointCommand(q=q, dq=np.zeros(n), tau_ff=tau, kp=ctl.kp, kd=ctl.kd))
+    np.testing.assert_allclose(a[ctl.actions.q_ref], q[legs] + 3.0 / ctl.kp[legs])
+    assert not a[ctl.actions.dp_ref].any()
