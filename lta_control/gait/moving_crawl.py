@@ -57,12 +57,25 @@ class MovingCrawlConfig:
     sway_sample_s: the sway QP's sample period, s. com_gain: the crawl's CoM task gain,
     1/s (its reference moves all the time and carries a velocity feed-forward; in
     MuJoCo, b1_z1 at 0.15 m/s, 1/s walked on 4 of 4 runs, 0.5 and 2-10 1/s fell).
+    base_feedback: the fraction of the IK-vs-measured base pose error the teleop
+    controller removes per tick while this crawl runs (its ``TeleopConfig.base_feedback``
+    is 1, a full reset, for the strategies that stand).
+
+    com_margin and base_feedback, measured (``walk --gait crawl --profile ramp:0.15:0.1
+    --duration 14``, b1_z1): the median velocity error is mostly the sideways sway, whose
+    size the margin sets: at 0.04 m the body's median |v_y| was 0.072 m/s (the sway
+    plan's own 0.055), at 0.02 m 0.036. And with the IK base reset onto the measured one
+    every tick, the body ran ~0.1 m ahead of its CoM reference (the IK's commanded CoM
+    rate averaged ~0.05 m/s below the body's), so the footholds, planned about the
+    reference, fell behind it; seed 0 fell at 11.8 s. At 0.02 m and 0.1 per tick: median
+    error 0.040-0.046 m/s over seeds 0, 1, 6, 7 (0.077-0.084 at 0.04 m and 1), no fall, max
+    roll 0.025 rad; 0.02 m with a full reset rolled up to 0.28 rad on seed 0.
     """
 
     shift_s: float = 0.35
     shift_speed: float = 0.2
     swing_s: float = 0.25
-    com_margin: float = 0.04
+    com_margin: float = 0.02
     probe_speed: float = 0.1
     probe_depth: float = 0.04
     step_height: float = 0.07
@@ -74,6 +87,7 @@ class MovingCrawlConfig:
     idle_tolerance: float = 0.02
     sway_sample_s: float = 0.05
     com_gain: float = 1.0
+    base_feedback: float = 0.1
 
     @property
     def cycle_s(self) -> float:

@@ -321,8 +321,9 @@ class TeleopController:
         """
         self.t = t
         self.measured = measured
-        if measured is not None and self.config.base_feedback > 0.0:
-            pull_base_toward(self.q, measured, self.config.base_feedback)
+        gain = self.problem.base_feedback  # the installed problem's (the moving crawl's own)
+        if measured is not None and gain > 0.0:
+            pull_base_toward(self.q, measured, gain)
         tk = time.perf_counter()
         self.kin.update(self.q)
         self.kin_update_us = (time.perf_counter() - tk) * 1e6

@@ -51,6 +51,7 @@ class CrawlProblem:
             ),
             constraints=(weld,),
             foot_orientation=False,
+            base_feedback=crawl.config.base_feedback if isinstance(crawl, MovingCrawl) else None,
         )
         self.foot_task: FrameTask | None = None  # the swing foot's, while a leg is in the air
         # Targets start at the current base pose (attitude included): a level-base target

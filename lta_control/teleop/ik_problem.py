@@ -48,6 +48,9 @@ class IkProblem:
         self._foot_orientation = True
         self.measured_feet: dict[str, np.ndarray] | None = None
         self._poly_tick = 0
+        #: per tick, the fraction of the IK-vs-measured base pose error the controller
+        #: removes: the installed problem's, else the config's
+        self.base_feedback = config.base_feedback
 
     # -- building ---------------------------------------------------------------------
     def reset(self, stance: tuple[str, ...], foot_orientation: bool = True) -> None:
@@ -60,6 +63,7 @@ class IkProblem:
         self.ik.clear()
         self.halts, self.polygon, self.ee_halt, self.ee_target = {}, None, None, None
         self._foot_orientation = foot_orientation
+        self.base_feedback = cfg.base_feedback
         assert self.joint_task is not None, "reset before the joint task was set"
         self.ik.add_task(self.joint_task)
         self.foot_orientation = FramesOrientationTask(
@@ -91,6 +95,8 @@ class IkProblem:
         for c in problem.constraints:
             self.ik.add_constraint(c)
         self.ee_halt = problem.ee_halt
+        if problem.base_feedback is not None:
+            self.base_feedback = problem.base_feedback
 
     def set_stance(self, stance: tuple[str, ...]) -> None:
         """Halt the stance feet in position (latched where they are now) and bound the CoM."""
@@ -195,11 +201,14 @@ class DirectIkProblem(IkProblem):
         self.halts, self.polygon, self.ee_halt, self.ee_target = {}, None, None, None
         self._foot_orientation = foot_orientation
         self.stance = stance
+        self.base_feedback = self.config.base_feedback
 
     def install(self, problem: Problem) -> None:
         self.reset(problem.stance, problem.foot_orientation)
         for t in problem.limb:
             self.ik.add_task(t)
+        if problem.base_feedback is not None:
+            self.base_feedback = problem.base_feedback
 
     def set_stance(self, stance: tuple[str, ...]) -> None:
         self.stance = stance

@@ -31,7 +31,9 @@ class Problem:
     TS1, the posture in TS5), stacked after ``tasks``; the direct baseline keeps only these.
     constraints: added after the stance halts, in order. ee_halt: the one among them that
     halts the EE in the world (reported as ``ee_halted``). foot_orientation: the low-weight
-    stance-shank orientation holds (off while crawling).
+    stance-shank orientation holds (off while crawling). base_feedback: the fraction of
+    the IK-vs-measured base pose error removed per tick while this problem is installed
+    (None: ``TeleopConfig.base_feedback``; the moving crawl sets its own).
     """
 
     stance: tuple[str, ...]
@@ -40,6 +42,7 @@ class Problem:
     constraints: tuple[Constraint, ...] = ()
     ee_halt: HaltConstraint | None = None
     foot_orientation: bool = True
+    base_feedback: float | None = None
 
 
 @dataclass(frozen=True)

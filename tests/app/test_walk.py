@@ -75,20 +75,22 @@ def test_estimator_drift_over_20_s_of_trotting():
 
 
 def test_static_crawl_walks_at_0_15_mps():
-    # 1 s stand, 1.5 s ramp to 0.15 m/s, 1.5 s hold, 1.5 s ramp down, 1.5 s rest. The crawl
-    # overlaps its CoM motion with the shifts and swings (0.35 + 0.25 s per leg, ~0.36 m
-    # steps at 0.15 m/s); the old one (CoM parked per shift and swing) made 0.13 m in 10 s.
-    r = walk("crawl", "ramp:0.15:0.1", 7.0, seed=4)
+    # The command at walk's default 10 s: 1 s stand, 1.5 s ramp to 0.15 m/s, 4.5 s
+    # hold, 1.5 s ramp down, 1.5 s rest. The crawl overlaps its CoM motion with the shifts
+    # and swings (0.35 + 0.25 s per leg, ~0.36 m steps at 0.15 m/s); the old one (CoM parked
+    # per shift and swing) made 0.13 m in 10 s.
+    r = walk("crawl", "ramp:0.15:0.1", 10.0, seed=4)
     assert not r["fell"], r
     assert r["max_roll_rad"] < 0.15 and r["max_pitch_rad"] < 0.15
-    # Distance the command asks for: 0.15 m/s x (1.5 + 1.5) s = 0.45 m.
-    assert r["distance_m"] == pytest.approx(0.45, rel=0.25)
-    # Measured here: median 0.06-0.09 m/s (the goal, 0.05, is not met yet).
-    assert r["velocity_tracking_error"]["median"] < 0.1
+    # Distance the command asks for: 0.15 m/s x (1.5 + 4.5) s = 0.9 m.
+    assert r["distance_m"] == pytest.approx(0.9, rel=0.1)
+    # The goal. Mostly the sideways sway, which MovingCrawlConfig.com_margin sizes
+    # (measured: 0.041-0.046 m/s over seeds 0-5; 0.085-0.09 at the old 0.04 m margin).
+    assert r["velocity_tracking_error"]["median"] <= 0.05
     assert r["crawl_max_speed"] >= 0.15  # scored against the command itself, not a lower cap
-    # Its reference is 4 cm inside every swing's triangle (tests/gait/test_moving_crawl.py);
-    # the simulated CoM is inside the simulated stance triangle for most swing ticks only
-    # (measured ~64 % at 0.15 m/s, up to 3.6 cm outside): not fully static in MuJoCo.
+    # Its reference is com_margin inside every swing's triangle (tests/gait/test_moving_crawl.py);
+    # the simulated CoM is inside the simulated stance triangle for most swing ticks only:
+    # not fully static in MuJoCo.
     assert r["crawl_swing_com_margin_m"]["median"] > 0.0
 
 

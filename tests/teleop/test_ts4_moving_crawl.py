@@ -72,3 +72,29 @@ def test_ts4_moving_crawl_stands_with_the_hand_at_its_anchor_and_default_ts4_is_
     assert np.linalg.norm(moved[:2]) < 0.01
     ctl, _, _ = drive_ts4(False, 0.0, 1.0)
     assert isinstance(ctl.strategy.crawl, StaticCrawl)
+
+
+def test_moving_crawl_pulls_the_ik_base_by_its_own_base_feedback():
+    """While a moving crawl's problem is installed, the IK base moves MovingCrawlConfig.base_feedback
+    of the way to the measured base per tick (TeleopConfig.base_feedback, a full reset, otherwise)."""
+    desc = registry.get("b1_z1")
+    ctl = TeleopController(desc)
+    q0 = ctl.frames.home_q()
+    ctl.reset(q0)
+    sim = MujocoSim(desc, np.concatenate([q0[:7], ctl.frames.joints_of(q0)]))
+    try:
+        m = sim.read()
+    finally:
+        sim.close()
+    assert ctl.problem.base_feedback == ctl.config.base_feedback == 1.0
+    ctl.crawl_step(0.0, m, np.zeros(2), 0.0)  # installs the crawl's problem
+    gain = ctl.config.ts4_crawl.base_feedback
+    assert ctl.problem.base_feedback == gain and 0.0 < gain < 1.0
+    for _ in range(3):
+        m.base_pos = ctl.q[:3] + np.array([0.01, 0.0, 0.0])  # the body 1 cm ahead of the IK's
+        x_ik = float(ctl.q[0])
+        ctl.crawl_step(0.0, m, np.zeros(2), 0.0)
+        # the pull, plus whatever the standing crawl's IK moved the base this tick (< 0.3 mm)
+        assert float(ctl.q[0]) - x_ik == pytest.approx(gain * 0.01, abs=3e-4)
+    ctl.problem.reset(("FL", "FR", "RL", "RR"))  # another problem: the config's gain again
+    assert ctl.problem.base_feedback == 1.0
