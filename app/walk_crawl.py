@@ -106,17 +106,11 @@ class _CrawlSink:
     def on_tick(self, r: TickRecord) -> bool:
         ctl, s, e = self.ctl.ctl, r.command, self.ctl.estimate
         assert e is not None
-        caps = ctl.config.ts4_crawl
-        v = np.array([s.vx, s.vy])
-        n = float(np.linalg.norm(v))
-        if n > caps.max_speed:
-            v *= caps.max_speed / n
-        s = ProfileSample(
-            float(v[0]), float(v[1]), float(np.clip(s.wz, -caps.max_yaw_rate, caps.max_yaw_rate)), None
-        )
-        self.rec.tick_us.append(ctl.tick_us)
         crawl = ctl.walk_crawl
         assert crawl is not None
+        v, wz = crawl.command(np.array([s.vx, s.vy]), s.wz)  # its speed caps, not its rate limit
+        s = ProfileSample(float(v[0]), float(v[1]), wz, None)
+        self.rec.tick_us.append(ctl.tick_us)
         for k, foot in enumerate(FOOT_ORDER):
             self.c_ref[k] = foot in ctl.stance
         feet, com = ctl.measured_feet, ctl.measured_com

@@ -36,63 +36,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lta_control.gait.crawl_sway import SwayPhase, SwayPlan, plan_sway
+from lta_control.gait.moving_crawl_config import MovingCrawlConfig
 from lta_control.gait.static_crawl import CRAWL_SEQUENCE, CrawlReference, _rot2, _smooth
 from lta_control.wbc.support_polygon import project_into, support_halfplanes
-
-
-@dataclass(frozen=True)
-class MovingCrawlConfig:
-    """Static crawl timing and geometry.
-
-    shift_s: shortest 4-foot phase before a lift-off, s; a shift whose sideways offset
-    would move faster than shift_speed (m/s, the minimum-jerk peak) takes longer.
-    swing_s: swing duration, s. probe_speed, probe_depth: touchdown search below the
-    planned foothold. com_margin: how deep inside the support triangle the CoM reference
-    stays during a swing (and inside the four-foot polygon during a shift), m.
-    step_height: swing apex above the stance height, m. max_speed: |v_xy| cap, m/s (one
-    cycle's travel, max_speed · cycle_s, must fit in max_step). max_yaw_rate: rad/s.
-    max_step: cap on one foot's displacement per swing, m. idle_speed (m/s),
-    idle_yaw_rate (rad/s): below both the command is zero, and with every foot within
-    idle_tolerance (m) of its foothold the crawl stands instead of stepping in place.
-    sway_sample_s: the sway QP's sample period, s. com_gain: the crawl's CoM task gain,
-    1/s (its reference moves all the time and carries a velocity feed-forward; in
-    MuJoCo, b1_z1 at 0.15 m/s, 1/s walked on 4 of 4 runs, 0.5 and 2-10 1/s fell).
-    base_feedback: the fraction of the IK-vs-measured base pose error the teleop
-    controller removes per tick while this crawl runs (its ``TeleopConfig.base_feedback``
-    is 1, a full reset, for the strategies that stand).
-
-    com_margin and base_feedback, measured (``walk --gait crawl --profile ramp:0.15:0.1
-    --duration 14``, b1_z1): the median velocity error is mostly the sideways sway, whose
-    size the margin sets: at 0.04 m the body's median |v_y| was 0.072 m/s (the sway
-    plan's own 0.055), at 0.02 m 0.036. And with the IK base reset onto the measured one
-    every tick, the body ran ~0.1 m ahead of its CoM reference (the IK's commanded CoM
-    rate averaged ~0.05 m/s below the body's), so the footholds, planned about the
-    reference, fell behind it; seed 0 fell at 11.8 s. At 0.02 m and 0.1 per tick: median
-    error 0.040-0.046 m/s over seeds 0, 1, 6, 7 (0.077-0.084 at 0.04 m and 1), no fall, max
-    roll 0.025 rad; 0.02 m with a full reset rolled up to 0.28 rad on seed 0.
-    """
-
-    shift_s: float = 0.35
-    shift_speed: float = 0.2
-    swing_s: float = 0.25
-    com_margin: float = 0.02
-    probe_speed: float = 0.1
-    probe_depth: float = 0.04
-    step_height: float = 0.07
-    max_speed: float = 0.16
-    max_yaw_rate: float = 0.2
-    max_step: float = 0.4
-    idle_speed: float = 0.005
-    idle_yaw_rate: float = 0.005
-    idle_tolerance: float = 0.02
-    sway_sample_s: float = 0.05
-    com_gain: float = 1.0
-    base_feedback: float = 0.1
-
-    @property
-    def cycle_s(self) -> float:
-        """Nominal cycle (four legs at the shortest shift), s."""
-        return 4.0 * (self.shift_s + self.swing_s)
 
 
 @dataclass
@@ -138,12 +84,18 @@ class MovingCrawl:
     _leg_t: float = 0.0  # time into the sway plan, s
     _com_rate: np.ndarray | None = None  # the sway's rate last tick, m/s
     _probe: float = 0.0
+    _v_followed: np.ndarray = field(default_factory=lambda: np.zeros(2))  # rate-limited command, m/s
     cycles_done: int = 0
     legs_done: int = 0
 
     def __post_init__(self) -> None:
         self.feet = {k: np.array(v, dtype=float) for k, v in self.feet.items()}
         self.base_xy = np.array(self.base_xy, dtype=float)
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """The velocity the crawl follows now (body frame, m/s): the capped command, rate-limited."""
+        return self._v_followed.copy()
 
     @property
     def swing_foot(self) -> str:
@@ -157,13 +109,30 @@ class MovingCrawl:
         return self.phase == "shift" and self.t_phase == 0.0
 
     def command(self, v_cmd_xy: np.ndarray, yaw_rate: float) -> tuple[np.ndarray, float]:
-        """The command the crawl follows: |v| capped at max_speed, ω_z at max_yaw_rate."""
+        """The command the crawl can follow (body frame, m/s, rad/s): -v_x capped at
+        max_backward_speed, |v_y| at max_lateral_speed, then |v| at max_speed, ω_z at
+        max_yaw_rate. Not rate-limited (:attr:`velocity` is)."""
         cfg = self.config
         v = np.array(v_cmd_xy, dtype=float)[:2]
+        v[0] = max(float(v[0]), -cfg.max_backward_speed)
+        v[1] = min(max(float(v[1]), -cfg.max_lateral_speed), cfg.max_lateral_speed)
         speed = math.hypot(float(v[0]), float(v[1]))
         if speed > cfg.max_speed:
             v *= cfg.max_speed / speed
         return v, min(max(float(yaw_rate), -cfg.max_yaw_rate), cfg.max_yaw_rate)
+
+    def _followed(self, dt: float, v_cmd_xy: np.ndarray, yaw_rate: float) -> tuple[np.ndarray, float]:
+        """The capped command, its velocity moved toward it at most max_accel · dt per tick."""
+        cfg = self.config
+        v, wz = self.command(v_cmd_xy, yaw_rate)
+        if cfg.max_accel > 0.0:
+            d = v - self._v_followed
+            n = math.hypot(float(d[0]), float(d[1]))
+            step = cfg.max_accel * dt
+            if n > step:
+                v = self._v_followed + d * (step / n)
+        self._v_followed = v
+        return v, wz
 
     def step(
         self,
@@ -187,7 +156,7 @@ class MovingCrawl:
             self._com = np.array(com_xy[:2], dtype=float)
             self._com_offset = _rot2(self.base_yaw).T @ (self._com - self.base_xy)
             self._path = self._com.copy()
-        v, wz = self.command(v_cmd_xy, yaw_rate)
+        v, wz = self._followed(dt, v_cmd_xy, yaw_rate)
         foot = self.swing_foot
         if self.phase == "shift" and self.t_phase == 0.0 and self._idle(v, wz):
             return self._reference("shift", None, None, None, tuple(self.feet), np.zeros(2))

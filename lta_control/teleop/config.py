@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from lta_control.errors import LtaError
-from lta_control.gait.moving_crawl import MovingCrawlConfig
+from lta_control.gait.moving_crawl_config import MovingCrawlConfig
 from lta_control.gait.static_crawl import CrawlConfig
 
 #: TeleopConfig.ts4_locomotion choices: what drives the legs in TS4 with a periodic gait.

@@ -98,6 +98,9 @@ class CrawlProblem:
         self.com_task.target[:2] = ref.com_target_xy
         if isinstance(ref, MovingCrawlReference):
             self.com_task.v_target[:2] = ref.com_velocity_xy
+            kd = crawl.config.com_damping  # damps the body's sway mode on its PD legs (MovingCrawlConfig)
+            if kd > 0.0 and c.measured is not None:  # world-frame base velocity against the reference's
+                self.com_task.v_target[:2] += kd * (ref.com_velocity_xy - c.measured.base_lin_vel[:2])
         dyaw = ref.base_yaw - self.yaw0
         cy, sy = math.cos(dyaw), math.sin(dyaw)
         Rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])

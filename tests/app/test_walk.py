@@ -103,6 +103,22 @@ def test_static_crawl_turns(tmp_path):
     assert r["max_roll_rad"] < 0.15
 
 
+def test_static_crawl_walks_backward_sideways_and_turns_in_place(tmp_path):
+    # Each at its cap (MovingCrawlConfig: backward 0.05 m/s, sideways 0.04 m/s, 0.1 rad/s).
+    # Without the CoM velocity damping each of these fell within ~3-7 s, even at 0.03 m/s.
+    f = tmp_path / "crawl_omni.csv"
+    f.write_text(
+        "t,vx,vy,wz\n0,0,0,0\n1,0,0,0\n1.5,-0.05,0,0\n4,-0.05,0,0\n4.5,0,0.04,0\n7,0,0.04,0\n"
+        "7.5,0,0,0.1\n10,0,0,0.1\n10.5,0,0,0\n"
+    )
+    r = run_walk(WalkConfig(gait="crawl", duration_s=11.0, seed=2), load_csv(f))
+    assert not r["fell"], r
+    assert r["max_roll_rad"] < 0.15 and r["max_pitch_rad"] < 0.15
+    # Commanded: ~0.15 m back, ~0.12 m sideways (0.19 m net), then 0.3 rad of turn.
+    assert 0.12 < r["distance_m"] < 0.3
+    assert r["heading_change_rad"] == pytest.approx(0.3, abs=0.06)
+
+
 def test_trot_on_go2_z1():
     r = walk("trot", "ramp:0.5:0.5", 7.0, seed=7, robot="go2_z1")
     assert not r["fell"], r

@@ -164,13 +164,36 @@ def test_sway_plan_keeps_the_margin_and_is_none_when_impossible():
 def test_command_is_capped_and_a_cycle_fits_in_a_step():
     cfg = MovingCrawlConfig()
     crawl = make(cfg)
-    v, wz = crawl.command(np.array([3.0, 4.0]), -5.0)
-    assert np.linalg.norm(v) == pytest.approx(cfg.max_speed) and np.allclose(
-        v / np.linalg.norm(v), [0.6, 0.8]
-    )
+    v, wz = crawl.command(np.array([0.6, 0.8]), -5.0)  # sideways capped first, then |v|
+    assert v[1] == pytest.approx(cfg.max_lateral_speed * cfg.max_speed / np.hypot(0.6, cfg.max_lateral_speed))
+    assert np.linalg.norm(v) == pytest.approx(cfg.max_speed)
     assert wz == -cfg.max_yaw_rate
+    v, _ = crawl.command(np.array([-1.0, -0.01]), 0.0)
+    assert v == pytest.approx([-cfg.max_backward_speed, -0.01])
+    v, wz = crawl.command(np.array([0.1, 0.02]), 0.05)  # inside every cap: unchanged
+    assert v == pytest.approx([0.1, 0.02]) and wz == 0.05
     assert cfg.max_speed * cfg.cycle_s <= cfg.max_step  # the capped speed is walkable
     assert cfg.max_speed > 0.15
+    assert 0.0 < cfg.max_lateral_speed < cfg.max_speed and 0.0 < cfg.max_backward_speed < cfg.max_speed
+
+
+def test_followed_velocity_is_rate_limited_toward_the_capped_command():
+    cfg = MovingCrawlConfig()
+    crawl = make(cfg)
+    com = np.mean([f[:2] for f in FEET.values()], axis=0)
+    speeds = []
+    for _ in range(1000):  # 2 s of a step command well past max_speed
+        crawl.step(DT, np.array([1.0, 0.0]), 0.0, com)
+        speeds.append(float(np.linalg.norm(crawl.velocity)))
+    rate = np.diff(speeds) / DT
+    assert speeds[0] == pytest.approx(cfg.max_accel * DT)
+    assert np.all(rate <= cfg.max_accel + 1e-9)
+    # reaches the cap after max_speed / max_accel = 1.6 s, then holds it
+    k = int(np.ceil(cfg.max_speed / cfg.max_accel / DT))
+    assert speeds[k - 2] < cfg.max_speed and speeds[-1] == pytest.approx(cfg.max_speed)
+    for _ in range(round(0.5 / DT)):  # reversing: it slows at the same rate, through zero
+        crawl.step(DT, np.array([-1.0, 0.0]), 0.0, com)
+    assert crawl.velocity[0] == pytest.approx(cfg.max_speed - 0.5 * cfg.max_accel, abs=1e-6)
 
 
 def test_swing_apex_is_step_height_and_foot_lands_at_start_height():
