@@ -96,7 +96,7 @@ class TeleopConfig:
     crawl: CrawlConfig = field(default_factory=CrawlConfig)  # TS2b's automatic steps
     # ``walk --gait crawl`` (and TS4 with ts4_moving_crawl): the CoM keeps moving through
     # shifts and swings. Off for TS4 by default: on the sample clip's TS4 segment its
-    # stance feet slipped up to 17 cm (3 mm with the parked-CoM crawl).
+    # stance feet slipped up to 42 mm (171 before its CoM damping; 3 mm with the parked-CoM crawl).
     ts4_crawl: MovingCrawlConfig = field(default_factory=MovingCrawlConfig)
     ts4_moving_crawl: bool = False
 
