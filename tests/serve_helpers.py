@@ -23,8 +23,9 @@ REPO = Path(__file__).resolve().parents[1]
 CLIP = REPO / "recordings" / "sample_all_strategies.bvh"
 
 #: How long any one condition may take before a wait gives up, s. Generous: a starved
-#: host is slow, not wrong.
-PATIENCE = 120.0
+#: host is slow, not wrong (a 2-core host ~2x slower than usual, mid-suite, took over
+#: 120 s to save the console's one recorded episode; 137 s for that whole test alone).
+PATIENCE = 300.0
 
 
 def free_port() -> int:
