@@ -32,8 +32,8 @@ class MovingCrawlConfig:
     velocity feed-forward gains ``com_damping · (v_ref - v_base)`` with v_base the measured
     base velocity (dimensionless; 0: off).
 
-    Measured in MuJoCo (b1_z1, ``walk --gait crawl``, 12 s profiles, seeds 0-2; the
-    profiles and figures are in the closing note of this change):
+    Measured in MuJoCo (b1_z1, ``walk --gait crawl``, CSV profiles of 12 s and the
+    10 s ramp; the profiles and figures are in this change's closing note):
 
     - com_margin: the forward crawl's median velocity error is mostly its sideways sway,
       which the margin sizes. At 0.04 m the body's median |v_y| was 0.072 m/s (the sway
@@ -48,9 +48,10 @@ class MovingCrawlConfig:
       turning at 0.2 rad/s). With 4: sideways, backward, turning, arcs and stop-and-go
       profiles walk; 2 still fell on some of them, 6 was no better.
     - The caps and the acceleration limit are where the crawl stops falling: sideways
-      0.05 m/s fell on 1 of 3 seeds, 0.04 on none; backward 0.07 fell on 1 of 4, 0.05 on
-      none; turning in place 0.2 rad/s fell on 1 of 2, 0.1 on none; a forward-to-backward
-      reversal at 0.3 m/s² fell on 2 of 2, at 0.1 m/s² on none.
+      0.05 m/s fell in 1 of 4 runs, 0.04 in none of 6; backward 0.07 fell on 1 of 4 seeds,
+      0.05 on none; turning in place 0.2 rad/s fell on 1 of 2, 0.1 on none; a forward
+      0.15 → backward 0.1 → sideways profile fell on 2 of 2 seeds with the followed
+      velocity limited to 0.15 m/s², on none at 0.1 m/s².
     """
 
     shift_s: float = 0.35
