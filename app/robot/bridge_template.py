@@ -161,6 +161,8 @@ def run_bridge(
             watchdog_s=watchdog_s,
             kp=tuple(j.kp for j in desc.joints),
             kd=tuple(j.kd for j in desc.joints),
+            q_lower=tuple(j.lower for j in desc.joints),
+            q_upper=tuple(j.upper for j in desc.joints),
         ),
         BackendOptions(listen=listen),
     )

@@ -58,7 +58,10 @@ class RobotIO(Protocol):
 class RobotLinkConfig:
     """robot_id: the key prefix ``lta/<robot_id>/``. rate_hz: loop and state rate.
     watchdog_s: run → damping after this long without a valid command. ramp_s: the blend
-    into a command after hold. kp, kd: the hold gains; damping uses kd alone."""
+    into a command after hold. kp, kd: the hold gains; damping uses kd alone. q_lower,
+    q_upper: the joints' position limits (rad or m, joint order); every set-point the robot
+    applies is clipped into them, its velocity target zeroed where clipped (empty: no limits,
+    for a vendor layer that clips itself)."""
 
     robot_id: str
     rate_hz: float = 1000.0
@@ -66,6 +69,8 @@ class RobotLinkConfig:
     ramp_s: float = 0.5
     kp: tuple[float, ...] = ()
     kd: tuple[float, ...] = ()
+    q_lower: tuple[float, ...] = ()
+    q_upper: tuple[float, ...] = ()
 
 
 class RobotLink:
@@ -78,6 +83,12 @@ class RobotLink:
         self.kp, self.kd = np.asarray(cfg.kp, float), np.asarray(cfg.kd, float)
         if self.kp.shape != (n,) or self.kd.shape != (n,):
             raise ValueError(f"hold gains: {n} joints need {n} kp and kd values")
+        if cfg.q_lower or cfg.q_upper:
+            self.q_lower, self.q_upper = np.asarray(cfg.q_lower, float), np.asarray(cfg.q_upper, float)
+            if self.q_lower.shape != (n,) or self.q_upper.shape != (n,):
+                raise ValueError(f"joint limits: {n} joints need {n} lower and upper values")
+        else:
+            self.q_lower, self.q_upper = np.full(n, -np.inf), np.full(n, np.inf)
         self.keys = Keys(cfg.robot_id)
         self.session_id = int.from_bytes(np.random.default_rng().bytes(4), "little") or 1
         self.rejected = Rejected()
@@ -221,7 +232,8 @@ class RobotLink:
         io.apply(hold)
         damp = JointCommand(hold_q.copy(), zeros, zeros, zeros, self.kd)
         ramp_from = hold_q.copy()
-        q_eff = np.empty(n)
+        q_eff, dq_eff = np.empty(n), np.empty(n)
+        clipped = np.empty(n, dtype=bool)
         used: tuple[wire.Header, JointCommand, float] | None = None
         last_valid = None  # arrival time of the newest valid command
         ramp_t0 = 0.0
@@ -275,7 +287,17 @@ class RobotLink:
                     if a < 1.0:
                         q_eff *= a
                         q_eff += (1.0 - a) * ramp_from
-                    io.apply(JointCommand(q_eff, cmd.dq, cmd.tau_ff, cmd.kp, cmd.kd))
+                    # Never past a limit: a command held through a console stall would
+                    # otherwise carry the set-point on along q̇_d beyond the range (measured:
+                    # 1.7 mrad past a limit in a starved real-time replay). Where clipped,
+                    # the velocity target goes too, or the D term keeps pushing outward.
+                    np.copyto(dq_eff, cmd.dq)
+                    np.less(q_eff, self.q_lower, out=clipped)
+                    clipped |= q_eff > self.q_upper
+                    if clipped.any():
+                        np.clip(q_eff, self.q_lower, self.q_upper, out=q_eff)
+                        dq_eff[clipped] = 0.0
+                    io.apply(JointCommand(q_eff, dq_eff, cmd.tau_ff, cmd.kp, cmd.kd))
                     echo_seq, echo_stamp = h.seq, h.stamp
             used = latest
             io.step()

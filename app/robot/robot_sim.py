@@ -87,6 +87,8 @@ def run_robot_sim(cfg: RobotSimConfig) -> int:
             watchdog_s=cfg.watchdog_ms * 1e-3,
             kp=tuple(j.kp for j in desc.joints),
             kd=tuple(j.kd for j in desc.joints),
+            q_lower=tuple(j.lower for j in desc.joints),
+            q_upper=tuple(j.upper for j in desc.joints),
         ),
         BackendOptions(listen=cfg.listen, zenoh_config=Path(cfg.zenoh_config) if cfg.zenoh_config else None),
     )

@@ -11,6 +11,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -24,6 +25,7 @@ from app.backends.zenoh_session import open_session
 from app.link_guard import LinkGuard
 from app.loop.clocks import PacedClock
 from app.loop.runner import ControlLoop
+from app.robot.robot_link import RobotLink, RobotLinkConfig
 from app.robot.robot_sim import home_configuration
 from lta_control.types import JointCommand, MeasuredState
 from robots import registry
@@ -270,3 +272,62 @@ def test_a_zenoh_config_file_gives_the_endpoints_and_a_bad_one_is_named(tmp_path
     bad.write_text("{ mode: ")
     with pytest.raises(LinkConfigError, match=r"bad\.json5"):
         zenoh_config(BackendOptions(zenoh_config=bad))
+
+
+class _RecordingIO:
+    """Stand-in hardware (1 kHz): records every set-point the link applies."""
+
+    def __init__(self) -> None:
+        q = home_configuration(DESC)
+        z3 = np.zeros(3)
+        self.state = MeasuredState(0.0, q[:3], q[3:7], z3, z3, q[7:].copy(), np.zeros(len(DESC.joints)),
+                                   np.ones(4, dtype=bool))  # fmt: skip
+        self.applied: list[tuple[np.ndarray, np.ndarray]] = []
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(j.name for j in DESC.joints)
+
+    def read(self) -> MeasuredState:
+        return self.state
+
+    def apply(self, cmd: JointCommand) -> None:
+        self.applied.append((cmd.q.copy(), cmd.dq.copy()))
+
+    def step(self) -> None:
+        time.sleep(0.001)  # the stand-in hardware's period, not a synchronisation
+
+
+def test_a_command_held_through_a_console_stall_never_carries_a_joint_past_its_limit():
+    """The robot moves a held set-point on along q̇_d (latency compensation); a command at a
+    limit with an outward velocity, then silence (a stalled console), must stop at the limit
+    with the outward velocity target dropped, until the watchdog damps."""
+    io = _RecordingIO()
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    j = DESC.joints
+    kp, kd = tuple(x.kp for x in j), tuple(x.kd for x in j)
+    cfg = RobotLinkConfig("b1_z1", watchdog_s=0.2, ramp_s=0.0, kp=kp, kd=kd,
+                          q_lower=tuple(x.lower for x in j), q_upper=tuple(x.upper for x in j))  # fmt: skip
+    link = RobotLink(io, cfg, BackendOptions(listen=(ep,)))
+    th = threading.Thread(target=link.run, daemon=True)
+    th.start()
+    b = ZenohBackend(DESC, home_configuration(DESC), BackendOptions(connect=(ep,)))
+    try:
+        b.connect()
+        k = next(i for i, x in enumerate(j) if x.name.endswith("calf_joint"))
+        q, dq = io.state.q.copy(), np.zeros(len(j))
+        q[k], dq[k] = j[k].upper - 1e-3, 2.0  # 1 mrad inside, moving out at 2 rad/s
+        q[0], dq[0] = j[0].lower + 1e-3, -2.0
+        b.send(JointCommand(q, dq, np.zeros(len(j)), np.array(kp), np.array(kd)))
+        wait_until(lambda: link.mode.name == "DAMPING", "the watchdog trips")
+    finally:
+        b.close()
+        link.stop()
+        th.join(10)
+        link.close()
+    held = [(aq, adq) for aq, adq in io.applied if aq[k] != io.state.q[k]]  # not hold/damping
+    assert len(held) > 50  # the held command was applied for many periods before damping
+    assert max(aq[k] for aq, _ in held) == j[k].upper and min(aq[0] for aq, _ in held) == j[0].lower
+    at_limit = [adq for aq, adq in held if aq[k] == j[k].upper]
+    assert at_limit and all(adq[k] == 0.0 and adq[0] == 0.0 for adq in at_limit)
+    assert all(j[i].lower <= aq[i] <= j[i].upper for aq, _ in held for i in range(len(j)))
