@@ -74,6 +74,9 @@ class ServeConfig:
     #: Cameras of console-recorded episodes and their image size (width, height), px (even).
     dataset_cameras: tuple[str, ...] = ("front", "wrist")
     dataset_image: tuple[int, int] = (256, 192)
+    #: Recording rate of console-recorded episodes, frames per second (1..500: the loop runs
+    #: at 500 Hz). Each frame renders every camera (software OpenGL here: ~11 ms a camera).
+    dataset_fps: int = 30
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
     #: How to reach a remote robot (``--backend zenoh``: ``--connect``, ``--zenoh-config``, ...).
     link: BackendOptions = field(default_factory=BackendOptions)

@@ -15,6 +15,23 @@ from serve_helpers import wait_until
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMEDRIVER = "/usr/bin/chromedriver"
+ANIMATION_FPS = 5
+_THROTTLE_RAF = f"""(() => {{
+  const raf = window.requestAnimationFrame.bind(window), caf = window.cancelAnimationFrame.bind(window);
+  const pending = new Map();  // our id -> [timeout id, frame id]
+  let next = 1;
+  window.requestAnimationFrame = (cb) => {{
+    const id = next++;
+    const entry = [setTimeout(() => {{ entry[1] = raf((t) => {{ pending.delete(id); cb(t); }}); }},
+                              {1000 // ANIMATION_FPS}), 0];
+    pending.set(id, entry);
+    return id;
+  }};
+  window.cancelAnimationFrame = (id) => {{
+    const e = pending.get(id);
+    if (e) {{ clearTimeout(e[0]); if (e[1]) caf(e[1]); pending.delete(id); }}
+  }};
+}})();"""
 
 
 def new_browser() -> webdriver.Chrome:
@@ -29,6 +46,11 @@ def new_browser() -> webdriver.Chrome:
     # The README screenshot (`make screenshot`) keeps the larger window.
     opts.add_argument("--window-size=" + ("1000,700" if os.environ.get("LTA_SCREENSHOT") else "700,480"))
     d = webdriver.Chrome(options=opts, service=Service(CHROMEDRIVER))
+    if not os.environ.get("LTA_SCREENSHOT"):
+        # The page's animation frames at ANIMATION_FPS, not 60: the software-rasterised scene
+        # otherwise keeps a core busy (measured: 85-100 % of one, beside a service on 2 cores)
+        # and starves the service and the dataset encoder. Still real frames of the real scene.
+        d.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument", {"source": _THROTTLE_RAF})
     # A starved renderer is slow, not wrong: one script call may wait for it this long.
     d.set_script_timeout(120)
     d.set_page_load_timeout(120)

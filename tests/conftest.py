@@ -1,5 +1,5 @@
 """Shared fixtures: no test leaves a ``serve`` process behind, even after a failed assertion;
-the sample clip's b1_z1 replay (MuJoCo, in process) runs once for every test that needs it."""
+the sample clip's MuJoCo replays (b1_z1, go2_z1, anymal_kinova) run once for every test that needs them."""
 
 from __future__ import annotations
 
@@ -35,12 +35,35 @@ def _no_orphaned_robot() -> Iterator[None]:
     del ROBOTS[n:]
 
 
+#: The robots whose sample-clip replay the suite checks (b1_z1's is the reference).
+SAMPLE_REPLAY_ROBOTS = ("b1_z1", "go2_z1", "anymal_kinova")
+
+
 @pytest.fixture(scope="session")
-def b1_sample_replay(tmp_path_factory) -> tuple[dict, Path]:
-    """(report, trace CSV) of the sample clip replayed on b1_z1 in MuJoCo, the defaults
-    otherwise: the reference the replay tests and the Zenoh link test compare with
-    (~40 s, so it is run once)."""
+def sample_replays(tmp_path_factory) -> dict[str, tuple[dict, Path | None]]:
+    """robot -> (report, trace CSV or None) of the sample clip replayed in MuJoCo, the
+    defaults otherwise; b1_z1's has its trace. Each replay takes ~40-70 s, so they run once,
+    two at a time in worker processes: the suite runs one test at a time, which leaves the
+    second of a 2-core machine's cores idle. Replays are deterministic (simulated time), so
+    a report does not depend on where it ran; only its wall-clock fields (tick_us) do."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
     from app.replay import ReplayConfig, run_replay
 
     trace = tmp_path_factory.mktemp("replay") / "trace.csv"
-    return run_replay(ReplayConfig(CLIP, robot="b1_z1", trace=trace)), trace
+    configs = {
+        r: ReplayConfig(CLIP, robot=r, trace=trace if r == "b1_z1" else None) for r in SAMPLE_REPLAY_ROBOTS
+    }
+    with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("spawn")) as pool:
+        futures = {r: pool.submit(run_replay, c) for r, c in configs.items()}
+        return {r: (f.result(), configs[r].trace) for r, f in futures.items()}
+
+
+@pytest.fixture(scope="session")
+def b1_sample_replay(sample_replays) -> tuple[dict, Path]:
+    """(report, trace CSV) of the sample clip replayed on b1_z1 in MuJoCo: the reference the
+    replay tests and the Zenoh link test compare with."""
+    report, trace = sample_replays["b1_z1"]
+    assert trace is not None
+    return report, trace

@@ -257,9 +257,14 @@ def open_recorder(
     width, height = (int(v) for v in cfg.dataset_image)
     if width % 2 or height % 2 or width < 2 or height < 2:
         raise DatasetError(f"dataset_image {width}x{height}: width and height must be even (H.264, yuv420p)")
+    fps = cfg.dataset_fps
+    if isinstance(fps, bool) or not isinstance(fps, int) or not 1 <= fps <= 500:
+        raise DatasetError(
+            f"dataset_fps {fps!r}: a whole number of frames per second, 1..500 (the loop runs at 500 Hz)"
+        )
     root = Path(cfg.dataset)
     rc = ConsoleRecordConfig(
-        root, cfg.dataset_task or "teleoperation", 30, tuple(cfg.dataset_cameras), width, height
+        root, cfg.dataset_task or "teleoperation", fps, tuple(cfg.dataset_cameras), width, height
     )
     rec = ConsoleRecorder(rc, backend, desc, cfg.teleop.dt, mocap)
     say(f"dataset: episodes recorded from the console go to {root.resolve()}")

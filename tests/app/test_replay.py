@@ -111,8 +111,8 @@ def test_b1_z1_report_and_trace_carry_the_documented_fields(b1):
 
 
 @pytest.mark.parametrize("robot", ["go2_z1", "anymal_kinova"])
-def test_other_robots_replay_the_same_clip_without_falls(robot):
-    r = run_replay(ReplayConfig(CLIP, robot=robot))
+def test_other_robots_replay_the_same_clip_without_falls(robot, sample_replays):
+    r = sample_replays[robot][0]
     assert r["fell"] is False
     assert r["joint_limit_violations"] == 0
     assert "TS3a" in visited(r) and "TS4" in visited(r)

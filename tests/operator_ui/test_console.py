@@ -8,6 +8,7 @@ time (two in the second-browser test), and waits poll a condition up to a genero
 from __future__ import annotations
 
 import io
+import json
 import os
 from collections.abc import Iterator
 from pathlib import Path
@@ -26,7 +27,9 @@ from app.dataset.check import check_dataset
 def served(tmp_path_factory) -> Iterator[Served]:
     tmp = tmp_path_factory.mktemp("console")
     config = tmp / "serve.toml"
-    config.write_text("dataset_image = [64, 48]\n")  # small images: the encoder keeps up on 2 cores
+    # small images at 10 fps: the encoder renders every camera of every frame in software
+    # beside the browser's; at 30 fps it fell ~50 s behind, and a keep waits for it
+    config.write_text("dataset_image = [64, 48]\ndataset_fps = 10\n")
     s = Served("--dataset", str(tmp / "ds"), "--task", "wave", "--config", str(config))
     s.dataset = tmp / "ds"
     STARTED.remove(s)  # module-scoped: closed here, not after the first test
@@ -128,3 +131,4 @@ def test_record_panel_start_and_keep_record_one_episode(served, browser):
     wait_until(lambda: served.state()["recording"]["saved"] == 1, "the episode to be saved")
     wait_until(lambda: page_has(browser, "episode 0 saved"), "the panel to show the save")
     assert check_dataset(served.dataset)["episodes"] == 1
+    assert json.loads((served.dataset / "meta" / "info.json").read_text())["fps"] == 10

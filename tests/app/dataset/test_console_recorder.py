@@ -130,3 +130,12 @@ def test_a_replayed_episode_keeps_the_clip_as_the_loop_read_it(service) -> None:
     assert all(tuple(r) in rows for r in np.round(kept.values, 3))
     repeats = int((np.abs(np.diff(kept.values, axis=0)).max(axis=1) == 0).sum())
     assert repeats >= 0.1 / clip.frame_time
+
+
+@pytest.mark.parametrize("fps", [0, 501, 2.5, "30"])
+def test_a_bad_recording_rate_is_refused_naming_the_key(tmp_path, fps) -> None:
+    from app.service import ServiceError
+
+    with pytest.raises(ServiceError, match=r"dataset_fps .*1\.\.500"):
+        ControlService(ServeConfig(realtime=False, dataset=str(tmp_path / "ds"), dataset_fps=fps))
+    assert not (tmp_path / "ds").exists()  # refused before anything was written
