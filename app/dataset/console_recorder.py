@@ -165,6 +165,11 @@ class ConsoleRecorder:
 
     def status(self) -> dict:
         ep = self._ep
+        enc = None if self.writer is None else self.writer.encoder
+        backlog = 0 if enc is None else enc.backlog  # the encoder can trail a long episode
+        message = self.message
+        if backlog and self.state in ("saving", "discarding"):
+            message += f": {backlog} camera frames still to render"
         return {
             "state": self.state,
             "episode": None if ep is None else ep.index,
@@ -174,7 +179,8 @@ class ConsoleRecorder:
             "saved": self.saved,
             "total": None if self.writer is None else self.writer.episodes,
             "root": str(self.cfg.root),
-            "message": self.message,
+            "message": message,
+            "video_backlog": backlog,
             "error": self.error,
         }
 

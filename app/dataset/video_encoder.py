@@ -18,6 +18,7 @@ import os
 import queue
 import select
 import threading
+import time
 from fractions import Fraction
 from pathlib import Path
 
@@ -57,7 +58,9 @@ def _die_with_parent() -> None:
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
 
 
-def _encode(conn, fps: int, width: int, height: int, spec, parent: int) -> None:
+def _encode(conn, fps: int, width: int, height: int, spec, parent: int, done) -> None:
+    """The encoder process: ``done`` (a shared int) counts the frame and state messages
+    it has finished, so the parent can tell a slow encoder from a stuck one."""
     _die_with_parent()
     if os.getppid() != parent:  # died before the line above took effect
         return
@@ -93,9 +96,11 @@ def _encode(conn, fps: int, width: int, height: int, spec, parent: int) -> None:
                     streams[key] = (out, st, tmp, final, [0], [])
             elif kind == "frame":
                 _add_frame(streams, msg[1], msg[2])
+                done.value += 1
             elif kind == "state":
                 for key, img in zip(keys, cams.render(msg[1]), strict=True):
                     _add_frame(streams, key, img)
+                done.value += 1
             elif kind == "finish":
                 result = {}
                 for key, (out, st, tmp, final, n, samples) in streams.items():
@@ -124,8 +129,13 @@ class VideoEncoder:
     def __init__(self, fps: int, width: int, height: int, spec=None) -> None:
         ctx = mp.get_context("spawn")
         self._conn, child = ctx.Pipe(duplex=True)
+        self._done = ctx.RawValue("q", 0)  # written by the encoder process only
+        self.queued = 0  # frame and state messages handed to the encoder
         self._proc = ctx.Process(
-            target=_encode, args=(child, fps, width, height, spec, os.getpid()), name="lta-video", daemon=True
+            target=_encode,
+            args=(child, fps, width, height, spec, os.getpid(), self._done),
+            name="lta-video",
+            daemon=True,
         )
         # The child imports mujoco while unpickling ``spec``, before its first line runs: the
         # GL platform must be in the environment it is spawned with. Without a display,
@@ -163,6 +173,7 @@ class VideoEncoder:
 
     def frame(self, key: str, img: np.ndarray) -> None:
         """Queue an RGB (H, W, 3) uint8 frame (the array must not be written afterwards)."""
+        self.queued += 1
         self._q.put(("frame", key, img))
 
     def state(self, qpos: np.ndarray) -> None:
@@ -174,6 +185,7 @@ class VideoEncoder:
         for every frame cost the real-time loop deadlines: the woken thread takes the GIL
         from the loop, then waits for a CPU on the busy other core while holding it.
         """
+        self.queued += 1
         if self._q.empty() and self._send_lock.acquire(blocking=False):
             try:
                 if self._q.empty() and select.select([], [self._conn], [], 0)[1]:
@@ -185,10 +197,27 @@ class VideoEncoder:
                 self._send_lock.release()
         self._q.put(("state", qpos))
 
-    def _reply(self, timeout: float) -> tuple[str, object]:
+    @property
+    def backlog(self) -> int:
+        """Frame and state messages queued and not yet encoded (any thread may read it)."""
+        return max(0, self.queued - int(self._done.value))
+
+    def _reply(self, stall_s: float) -> tuple[str, object]:
+        """The encoder's answer, waiting as long as it makes progress: a software renderer
+        on a busy 2-core machine can be minutes behind a long episode, and giving up on it
+        would lose the episode. Only ``stall_s`` without one encoded frame is an error."""
+        seen, since = int(self._done.value), time.monotonic()
         try:
-            if not self._conn.poll(timeout):
-                raise DatasetError("the video encoder process did not answer")
+            while not self._conn.poll(min(1.0, stall_s)):
+                now, n = time.monotonic(), int(self._done.value)
+                if not self._proc.is_alive():
+                    raise DatasetError(f"the video encoder process ended (exit code {self._proc.exitcode})")
+                if n != seen:
+                    seen, since = n, now
+                elif now - since > stall_s:
+                    raise DatasetError(
+                        f"the video encoder made no progress for {stall_s:g} s ({self.backlog} frames behind)"
+                    )
             kind, payload = self._conn.recv()
         except (EOFError, OSError) as exc:
             raise DatasetError(f"the video encoder process ended ({exc})") from exc
@@ -196,15 +225,17 @@ class VideoEncoder:
             raise DatasetError(f"video encoder: {payload}")
         return kind, payload
 
-    def finish(self, timeout: float = 600.0) -> dict[str, tuple[int, dict | None]]:
-        """Close every stream durably; per key (frames written, pixel stats)."""
+    def finish(self, stall_s: float = 120.0) -> dict[str, tuple[int, dict | None]]:
+        """Close every stream durably, once every queued frame is encoded; per key (frames
+        written, pixel stats). Raises DatasetError if the encoder stops making progress
+        for ``stall_s`` or ends."""
         self._q.put(("finish",))
-        _, result = self._reply(timeout)
+        _, result = self._reply(stall_s)
         return result  # type: ignore[return-value]
 
-    def discard(self, timeout: float = 60.0) -> None:
+    def discard(self, stall_s: float = 120.0) -> None:
         self._q.put(("discard",))
-        self._reply(timeout)
+        self._reply(stall_s)
 
     def close(self) -> None:
         self._q.put(("stop",))
