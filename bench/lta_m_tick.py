@@ -9,6 +9,9 @@ forward pass alone, the Kalman filter + loco WBC + set-points (``apply``), and t
 (the whole control tick, simulation excluded). The reference, in the same run and
 process: the teleoperation controller's tick (TS1a, the default strategy, standing),
 as bench/wbc_tick.py drives it. Medians and p99 in µs (these machines are noisy: ±40 %).
+The two are timed in alternating blocks of 100 ticks (after 500 warm-up ticks of LTA-M),
+so that a host whose speed drifts during the run slows both alike; ``ratio_to_reference``
+is the median tick over the reference's median tick.
 
 ``--clock thread`` times with this thread's CPU time instead of the wall clock (every timer
 in the process, the reference's too): on a shared host, time the process spends preempted
@@ -22,6 +25,7 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +39,8 @@ from lta_control.gait.gait_table import Gait
 from lta_control.gait.scheduler import VelocityCommand
 from lta_control.policies.lta_m_controller import LtaMController, SensorInputs
 from lta_control.policies.mlp_policy import MlpPolicy
-from lta_control.types import BaseState
+from lta_control.teleop.controller import TeleopController
+from lta_control.types import BaseState, HandPose, OperatorFrame
 from robots import registry
 
 
@@ -44,7 +49,13 @@ def _stats(samples_s: list[float]) -> dict[str, float]:
     return {"median_us": float(np.median(a)), "p99_us": float(np.percentile(a, 99)), "n": len(a)}
 
 
-def bench_lta_m(ticks: int, policy: Path) -> dict[str, dict[str, float]]:
+NAMES = ("estimator", "bgs_observe", "policy", "kalman_wbc_apply", "tick")
+WARM = 500  # ticks before timing: standing, then trot from tick 250
+BLOCK = 100  # ticks of one side before the other's: both see the same host, minute by minute
+
+
+def lta_m_ticks(policy: Path) -> Iterator[tuple[float, ...]]:
+    """One closed-loop LTA-M tick per ``next``: its five timings (s), in NAMES order."""
     desc = registry.get("b1_z1")
     pol = MlpPolicy.load(policy)
     ctl = LtaMController(desc, pol)
@@ -54,10 +65,8 @@ def bench_lta_m(ticks: int, policy: Path) -> dict[str, dict[str, float]]:
     est.reset(q0[:3].copy(), q0[3:7].copy())
     ws = BaseState(np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(3))
     p_cmd = ctl.p_cmd.copy()
-    names = ("estimator", "bgs_observe", "policy", "kalman_wbc_apply", "tick")
-    out: dict[str, list[float]] = {k: [] for k in names}
-    warm = 500
-    for k in range(warm + ticks):
+    k = 0
+    while True:
         cmd = VelocityCommand(0.5 if k > 250 else 0.0, 0.0, 0.0, Gait.trot if k > 250 else Gait.stand)
         m = sim.read()
         t0 = time.perf_counter()
@@ -78,18 +87,53 @@ def bench_lta_m(ticks: int, policy: Path) -> dict[str, dict[str, float]]:
         t4 = time.perf_counter()
         sim.send(jc)
         sim.advance(0.002)
-        if k >= warm:
-            for name, dt in zip(names, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t4 - t0), strict=True):
-                out[name].append(dt)
-    return {k: _stats(v) for k, v in out.items()}
+        k += 1
+        yield (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t4 - t0)
 
 
-def bench_teleop(ticks: int) -> dict[str, float]:
-    """The teleop controller's whole tick in TS1a (driven there as bench/wbc_tick.py does)."""
+def teleop_ticks() -> Iterator[float]:
+    """The teleop controller's whole tick in TS1a, driven as bench/wbc_tick.py drives it."""
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from wbc_tick import bench_ours
+    from wbc_tick import _codes, _hand, drive_into
 
-    return bench_ours("TS1a", ticks)["controller_tick"]
+    desc = registry.get("b1_z1")
+    ctl = TeleopController(desc)
+    q0 = ctl.frames.home_q()
+    sim = MujocoSim(desc, np.concatenate([q0[:7], ctl.frames.joints_of(q0)]))
+    t = drive_into(ctl, sim, "TS1a")
+    lf, rf = _codes("TS1a")
+    i = 0
+    while True:
+        frame = OperatorFrame(t, _hand(i), HandPose(np.zeros(3), np.eye(3)), None, rf, lf)
+        measured = sim.read()
+        t0 = time.perf_counter()
+        cmd = ctl.step(t, measured, frame)
+        t1 = time.perf_counter()
+        sim.send(cmd)
+        sim.advance(ctl.config.dt)
+        if ctl.strategy_name != "TS1a":
+            raise RuntimeError(f"the reference left TS1a ({ctl.strategy_name})")
+        t += ctl.config.dt
+        i += 1
+        yield t1 - t0
+
+
+def bench(ticks: int, policy: Path) -> dict:
+    """Both ticks, ``ticks`` each, timed in alternating blocks of BLOCK ticks."""
+    lta, ref = lta_m_ticks(policy), teleop_ticks()
+    for _ in range(WARM):
+        next(lta)
+    out: dict[str, list[float]] = {k: [] for k in NAMES}
+    ref_s: list[float] = []
+    done = 0
+    while done < ticks:
+        n = min(BLOCK, ticks - done)
+        for _ in range(n):
+            for name, dt in zip(NAMES, next(lta), strict=True):
+                out[name].append(dt)
+        ref_s.extend(next(ref) for _ in range(n))
+        done += n
+    return {"lta_m": {k: _stats(v) for k, v in out.items()}, "teleop_tick_reference": _stats(ref_s)}
 
 
 def main() -> int:
@@ -101,13 +145,15 @@ def main() -> int:
     a = p.parse_args()
     if a.clock == "thread":
         time.perf_counter = time.thread_time  # this bench's timers and bench/wbc_tick.py's
-    res = {"lta_m": bench_lta_m(a.ticks, a.policy), "teleop_tick_reference": bench_teleop(a.ticks)}
+    res = bench(a.ticks, a.policy)
     res["target_median_us"] = 300.0
+    res["ratio_to_reference"] = res["lta_m"]["tick"]["median_us"] / res["teleop_tick_reference"]["median_us"]
     res["clock"] = a.clock
     for k, v in res["lta_m"].items():
         print(f"lta_m {k:18s} median {v['median_us']:8.1f} us   p99 {v['p99_us']:8.1f} us")
     r = res["teleop_tick_reference"]
     print(f"teleop tick (TS1a)       median {r['median_us']:8.1f} us   p99 {r['p99_us']:8.1f} us")
+    print(f"LTA-M tick / teleop tick (medians): {res['ratio_to_reference']:.2f}")
     if a.json:
         a.json.parent.mkdir(parents=True, exist_ok=True)
         a.json.write_text(json.dumps(res, indent=2))
