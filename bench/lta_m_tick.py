@@ -39,8 +39,7 @@ from lta_control.gait.gait_table import Gait
 from lta_control.gait.scheduler import VelocityCommand
 from lta_control.policies.lta_m_controller import LtaMController, SensorInputs
 from lta_control.policies.mlp_policy import MlpPolicy
-from lta_control.teleop.controller import TeleopController
-from lta_control.types import BaseState, HandPose, OperatorFrame
+from lta_control.types import BaseState
 from robots import registry
 
 
@@ -92,30 +91,12 @@ def lta_m_ticks(policy: Path) -> Iterator[tuple[float, ...]]:
 
 
 def teleop_ticks() -> Iterator[float]:
-    """The teleop controller's whole tick in TS1a, driven as bench/wbc_tick.py drives it."""
+    """The teleop controller's whole tick in TS1a, as bench/wbc_tick.py drives it."""
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from wbc_tick import _codes, _hand, drive_into
+    from wbc_tick import controller_ticks
 
-    desc = registry.get("b1_z1")
-    ctl = TeleopController(desc)
-    q0 = ctl.frames.home_q()
-    sim = MujocoSim(desc, np.concatenate([q0[:7], ctl.frames.joints_of(q0)]))
-    t = drive_into(ctl, sim, "TS1a")
-    lf, rf = _codes("TS1a")
-    i = 0
-    while True:
-        frame = OperatorFrame(t, _hand(i), HandPose(np.zeros(3), np.eye(3)), None, rf, lf)
-        measured = sim.read()
-        t0 = time.perf_counter()
-        cmd = ctl.step(t, measured, frame)
-        t1 = time.perf_counter()
-        sim.send(cmd)
-        sim.advance(ctl.config.dt)
-        if ctl.strategy_name != "TS1a":
-            raise RuntimeError(f"the reference left TS1a ({ctl.strategy_name})")
-        t += ctl.config.dt
-        i += 1
-        yield t1 - t0
+    for tick, _ in controller_ticks("TS1a"):
+        yield tick
 
 
 def bench(ticks: int, policy: Path) -> dict:

@@ -21,6 +21,7 @@ import json
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -75,7 +76,9 @@ def drive_into(ctl: TeleopController, sim: MujocoSim, strategy: str) -> float:
     raise RuntimeError(f"could not reach {strategy} (at {ctl.strategy_name})")
 
 
-def bench_ours(strategy: str, ticks: int) -> dict[str, dict[str, float]]:
+def controller_ticks(strategy: str) -> Iterator[tuple[float, float]]:
+    """Our controller in ``strategy``, one closed-loop tick per ``next``: (whole controller
+    tick, kin.update + ik.solve inside it), s. Raises if the controller leaves ``strategy``."""
     desc = registry.get("b1_z1")
     # From the home pose the default CoM weight stalls the TS3 shift short of lift-off
     # (known limitation, issue note); a stiffer CoM task gets the foot up. Timing is
@@ -85,21 +88,26 @@ def bench_ours(strategy: str, ticks: int) -> dict[str, dict[str, float]]:
     sim = MujocoSim(desc, np.concatenate([q0[:7], ctl.frames.joints_of(q0)]))
     t = drive_into(ctl, sim, strategy)
     lf, rf = _codes(strategy)
-    wbc, tick = [], []
-    for i in range(ticks):
+    i = 0
+    while True:
         frame = OperatorFrame(t, _hand(i), HandPose(np.zeros(3), np.eye(3)), None, rf, lf)
         measured = sim.read()
         t0 = time.perf_counter()
         cmd = ctl.step(t, measured, frame)
         t1 = time.perf_counter()
-        tick.append(t1 - t0)
         sim.send(cmd)
         sim.advance(ctl.config.dt)
-        wbc.append((ctl.kin_update_us + ctl.qp_solve_us) * 1e-6)  # timed inside the tick
+        if ctl.strategy_name != strategy:
+            raise RuntimeError(f"left {strategy} during the benchmark ({ctl.strategy_name})")
         t += ctl.config.dt
-    if ctl.strategy_name != strategy:
-        raise RuntimeError(f"left {strategy} during the benchmark ({ctl.strategy_name})")
-    return {"wbc_build_solve": _stats(wbc), "controller_tick": _stats(tick)}
+        i += 1
+        yield t1 - t0, (ctl.kin_update_us + ctl.qp_solve_us) * 1e-6  # the latter timed inside the tick
+
+
+def bench_ours(strategy: str, ticks: int) -> dict[str, dict[str, float]]:
+    ts = controller_ticks(strategy)
+    tick, wbc = zip(*(next(ts) for _ in range(ticks)), strict=True)
+    return {"wbc_build_solve": _stats(list(wbc)), "controller_tick": _stats(list(tick))}
 
 
 def bench_placo(strategy: str, ticks: int) -> dict[str, float]:

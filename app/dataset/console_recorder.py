@@ -26,7 +26,7 @@ from pathlib import Path
 
 from app.dataset.episode_mocap import LiveTrack, ReplayTrack
 from app.dataset.frame_sink import DatasetSink
-from app.dataset.layout import DatasetError
+from app.dataset.layout import DatasetError, check_fps
 from app.dataset.mocap_segment import BvhText
 from app.dataset.writer import DatasetWriter, Episode
 from app.loop.runner import TickRecord
@@ -263,11 +263,7 @@ def open_recorder(
     width, height = (int(v) for v in cfg.dataset_image)
     if width % 2 or height % 2 or width < 2 or height < 2:
         raise DatasetError(f"dataset_image {width}x{height}: width and height must be even (H.264, yuv420p)")
-    fps = cfg.dataset_fps
-    if isinstance(fps, bool) or not isinstance(fps, int) or not 1 <= fps <= 500:
-        raise DatasetError(
-            f"dataset_fps {fps!r}: a whole number of frames per second, 1..500 (the loop runs at 500 Hz)"
-        )
+    fps = check_fps(cfg.dataset_fps, "dataset_fps")
     root = Path(cfg.dataset)
     rc = ConsoleRecordConfig(
         root, cfg.dataset_task or "teleoperation", fps, tuple(cfg.dataset_cameras), width, height

@@ -37,6 +37,20 @@ class DatasetError(LtaError):
     """A dataset on disk is not what it must be (message names the file and the problem)."""
 
 
+#: Recording rates a dataset may have, frames per second: the control loop runs at 500 Hz.
+MAX_FPS = 500
+
+
+def check_fps(fps: object, name: str) -> int:
+    """``fps`` as a recording rate (a whole number in 1..MAX_FPS), else a DatasetError
+    naming the option or key ``name``."""
+    if isinstance(fps, bool) or not isinstance(fps, int) or not 1 <= fps <= MAX_FPS:
+        raise DatasetError(
+            f"{name} {fps!r}: a whole number of frames per second, 1..{MAX_FPS} (the loop runs at 500 Hz)"
+        )
+    return fps
+
+
 def chunk_file(episode: int) -> dict[str, int]:
     return {"chunk_index": episode // CHUNK_SIZE, "file_index": episode % CHUNK_SIZE}
 

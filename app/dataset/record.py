@@ -26,7 +26,7 @@ from app.backends.mujoco_sim import MujocoSim
 from app.calibration import apply_thresholds
 from app.dataset.episode_mocap import LiveTrack
 from app.dataset.frame_sink import DatasetSink
-from app.dataset.layout import DatasetError
+from app.dataset.layout import DatasetError, check_fps
 from app.dataset.mocap_segment import BvhText
 from app.dataset.writer import DatasetWriter
 from app.loop.clocks import PacedClock, SimClock
@@ -68,8 +68,7 @@ def check(cfg: RecordConfig) -> None:
         raise DatasetError(f"--episodes must be >= 1, got {cfg.episodes}")
     if cfg.episode_time_s <= 0:
         raise DatasetError(f"--episode-time-s must be > 0, got {cfg.episode_time_s}")
-    if not 1 <= cfg.fps <= 500:
-        raise DatasetError(f"--fps must be 1..500 (the loop runs at 500 Hz), got {cfg.fps}")
+    check_fps(cfg.fps, "--fps")
     if cfg.width % 2 or cfg.height % 2:
         raise DatasetError(f"camera size {cfg.width}x{cfg.height} must be even (H.264, yuv420p)")
     if not cfg.task.strip():
