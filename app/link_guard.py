@@ -38,6 +38,11 @@ class RemoteRobot(Protocol):
 
     def state_age_s(self) -> float: ...
 
+    @property
+    def time_scale(self) -> float:
+        """Robot seconds per wall second (INFO): the console's loop paces to it."""
+        ...
+
     def trip_reason(self) -> wire.TripReason: ...
 
     def request_mode(self, mode: wire.WireMode) -> None: ...
@@ -104,6 +109,12 @@ class LinkGuard(Generic[C]):
         return cmd
 
 
+def remote_time_scale(backend: Backend) -> float:
+    """A remote robot's time scale (robot seconds per wall second, from its INFO); 1 for a
+    backend that does not say (a simulated one is a clock itself)."""
+    return float(getattr(backend, "time_scale", 1.0))
+
+
 def clock_and_controller(
     backend: Backend, controller: Controller[C], period_s: float, n_ticks: int, stale_s: float
 ) -> tuple[SimClock | PacedClock, Controller[C], LinkGuard[C] | None]:
@@ -112,7 +123,14 @@ def clock_and_controller(
     the slack) and the controller behind a :class:`LinkGuard`."""
     if isinstance(backend, SimulatedBackend):
         return SimClock(period_s, n_ticks), controller, None
-    clock = PacedClock(period_s, rest_s=0.0, max_cpu_share=1.0, spin=False, max_ticks=n_ticks)
+    clock = PacedClock(
+        period_s,
+        rest_s=0.0,
+        max_cpu_share=1.0,
+        spin=False,
+        max_ticks=n_ticks,
+        time_scale=remote_time_scale(backend),
+    )
     guard = LinkGuard(controller, backend, stale_s)  # type: ignore[arg-type]
     return clock, guard, guard
 
@@ -128,6 +146,7 @@ def remote_report(name: str, backend: Backend, guard: LinkGuard, clock: PacedClo
             "ticks": clock.ticks,
             "deadline_misses": clock.deadline_misses,
             "skipped_periods": clock.skipped_periods,
+            "time_scale": clock.time_scale,
             "work_us": clock.timing().get("work_us"),
         },
     }

@@ -20,7 +20,7 @@ import numpy as np
 from app.backends.base import SimulatedBackend
 from app.backends.registry import UnknownBackendError, open_backend
 from app.calibration import apply_thresholds
-from app.link_guard import LinkGuard
+from app.link_guard import LinkGuard, remote_time_scale
 from app.loop.clocks import PacedClock
 from app.loop.runner import ControlLoop, TickRecord
 from app.serve_config import ServeConfig  # re-exported: callers import it from here
@@ -81,6 +81,7 @@ class ControlService:
             spin=cfg.realtime,
             duration_s=cfg.duration_s,
             max_ticks=cfg.max_ticks,
+            time_scale=remote_time_scale(self.backend),  # a robot-sim slower than real time
         )
         self.clock.on_window.append(self._refresh_timing)
         self._hold: JointCommand | None = None

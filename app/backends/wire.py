@@ -1,4 +1,4 @@
-"""The robot link's wire schema, version 1: fixed little-endian messages (``docs/wire.md``).
+"""The robot link's wire schema, version 2: fixed little-endian messages (``docs/wire.md``).
 
 Every message is ``header (32 B) | body | CRC-32 (4 B)``::
 
@@ -17,8 +17,9 @@ Bodies (n = joint count; arrays in the robot's joint order, f64 unless said):
   (3), foot forces (4, N), then q, q̇, τ (n each).
 - CMD (holder → robot): q, q̇, τ_ff, kp, kd (n each).
 - MODE (holder → robot): requested mode u8 (0 run: re-engage, 1 damping: e-stop), 7 pad.
-- INFO (robot → console, the reply at connect): rate (Hz) f64, watchdog (s) f64, then
-  the robot name and each joint name as u16 length + UTF-8.
+- INFO (robot → console, the reply at connect): rate (Hz) f64, watchdog (s) f64, time
+  scale f64 (robot seconds per wall second: 1 on a real robot), then the robot name and
+  each joint name as u16 length + UTF-8.
 - CLAIM (console → robot query) action u8 (1 claim, 2 release) + console name; CLAIM_REPLY:
   granted u8, holder session u32, holder name.
 
@@ -40,7 +41,7 @@ import numpy as np
 from lta_control.errors import LtaError
 from lta_control.types import ImuSample, JointCommand, MeasuredState
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: INFO carries the time scale
 MAGIC = b"LTAW"
 HEADER = struct.Struct("<4sBBHIIQd")
 CRC = struct.Struct("<I")
@@ -48,7 +49,7 @@ CRC = struct.Struct("<I")
 _STATE_FIX = struct.Struct("<dBBBxIQd")
 _STATE_VEC = 23  # base pos 3, quat 4, lin vel 3, ang vel 3, gyro 3, acc 3, foot forces 4
 _MODE = struct.Struct("<B7x")
-_INFO_FIX = struct.Struct("<dd")
+_INFO_FIX = struct.Struct("<ddd")
 _STR = struct.Struct("<H")
 _CLAIM = struct.Struct("<B")
 _CLAIM_REPLY = struct.Struct("<BI")
@@ -325,10 +326,15 @@ class RobotInfo:
     joint_names: tuple[str, ...]
     rate_hz: float
     watchdog_s: float
+    #: Robot seconds per wall second: 1 on a real robot; a simulated robot may run slower
+    #: (``robot-sim --time-scale``), and a console paces its loop to match.
+    time_scale: float = 1.0
 
 
 def encode_info(info: RobotInfo, stamp: float) -> bytes:
-    body = _INFO_FIX.pack(info.rate_hz, info.watchdog_s) + _strings((info.robot, *info.joint_names))
+    body = _INFO_FIX.pack(info.rate_hz, info.watchdog_s, info.time_scale) + _strings(
+        (info.robot, *info.joint_names)
+    )
     return _pack(Kind.INFO, len(info.joint_names), info.session, 0, stamp, body)
 
 
@@ -336,11 +342,13 @@ def decode_info(buf: bytes) -> RobotInfo:
     h = decode_header(buf)
     if h.kind is not Kind.INFO:
         raise WireError(f"expected INFO, got {h.kind.name}")
-    rate, watchdog = _INFO_FIX.unpack_from(buf, HEADER.size)
+    rate, watchdog, scale = _INFO_FIX.unpack_from(buf, HEADER.size)
+    if not (math.isfinite(scale) and 0.0 < scale <= 1.0):
+        raise WireError(f"INFO: time scale {scale!r} is not in (0, 1]")
     names = _read_strings(buf, HEADER.size + _INFO_FIX.size, len(buf) - CRC.size, None)
     if len(names) != h.joints + 1:
         raise WireError(f"INFO: header says {h.joints} joints, body names {len(names) - 1}")
-    return RobotInfo(h.session, names[0], tuple(names[1:]), rate, watchdog)
+    return RobotInfo(h.session, names[0], tuple(names[1:]), rate, watchdog, scale)
 
 
 class ClaimAction(enum.IntEnum):

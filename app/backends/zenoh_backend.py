@@ -229,6 +229,11 @@ class ZenohBackend:
         return wire.TripReason.NONE if d is None else d.reason
 
     @property
+    def time_scale(self) -> float:
+        """Robot seconds per wall second, from the robot's INFO (1 before connect)."""
+        return 1.0 if self.info is None else self.info.time_scale
+
+    @property
     def robot_alive(self) -> bool:
         return self._robot_alive.is_set()
 

@@ -20,6 +20,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--status-port", dest="status_port", type=int, help="serve GET /state on 127.0.0.1:P")
     p.add_argument("--watchdog-ms", dest="watchdog_ms", type=float, default=50.0, help="run -> damping after")
     p.add_argument("--rate", type=float, default=1000.0, help="PD loop and state rate, Hz")
+    p.add_argument("--time-scale", dest="time_scale", type=float, default=1.0,
+                   help="robot seconds per wall second, in (0, 1]: run slower than real time on a host "
+                        "that cannot keep up (the console paces itself to match)")  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
@@ -36,6 +39,7 @@ def run(args: argparse.Namespace) -> int:
                 status_port=args.status_port,
                 watchdog_ms=args.watchdog_ms,
                 rate_hz=args.rate,
+                time_scale=args.time_scale,
             )
         )
     except (LinkConfigError, KeyError, ValueError) as exc:

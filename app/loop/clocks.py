@@ -79,8 +79,10 @@ class PacedClock:
     rest_s: sleep this long in each tick's slack, then spin to the deadline (``spin``);
     a vCPU that halts through the whole slack runs the next tick ~40 % slower.
     max_cpu_share: the CPU-share guard's ceiling (``app.cpu_share_guard``).
-    spin False: sleep through the slack (real-time off). duration_s / max_ticks: stop by
-    itself (None: until :meth:`stop`).
+    spin False: sleep through the slack (real-time off). duration_s (wall seconds) /
+    max_ticks: stop by itself (None: until :meth:`stop`). time_scale: controller seconds per
+    wall second, that of a remote robot running slower than real time (INFO's time scale):
+    each tick advances ``t`` by ``period_s`` and takes ``period_s / time_scale`` of wall time.
     """
 
     def __init__(
@@ -91,10 +93,14 @@ class PacedClock:
         spin: bool = True,
         duration_s: float | None = None,
         max_ticks: int | None = None,
+        time_scale: float = 1.0,
     ) -> None:
-        self.period_s = period_s
+        if not 0.0 < time_scale <= 1.0:
+            raise ValueError(f"time scale {time_scale:g}: controller seconds per wall second, in (0, 1]")
+        self.period_s, self.time_scale = period_s, time_scale
+        self.wall_period_s = period_s / time_scale
         self.spin, self.duration_s, self.max_ticks = spin, duration_s, max_ticks
-        self.guard = CpuShareGuard(max_cpu_share, rest_s, period_s)
+        self.guard = CpuShareGuard(max_cpu_share, rest_s, self.wall_period_s)
         self._stop = threading.Event()
         self._t = 0.0
         self.ticks = 0
@@ -149,7 +155,7 @@ class PacedClock:
         if work > self._work_max:
             self._work_max = work
         self.ticks += 1
-        self._deadline += self.period_s
+        self._deadline += self.wall_period_s
         if self.ticks % 500 == 0:
             c_now, w_now = time.thread_time(), time.perf_counter()
             self._rest = self.guard.update(c_now - self._share_c, w_now - self._share_w)
@@ -167,7 +173,7 @@ class PacedClock:
 
     def wait(self) -> None:
         now = time.perf_counter()
-        deadline, dt = self._deadline, self.period_s
+        deadline, dt = self._deadline, self.wall_period_s
         if now > deadline:
             self.deadline_misses += 1
             over = (now - deadline) * 1e6
@@ -215,6 +221,7 @@ class PacedClock:
             "work_us": stats(self._work_hist, self._work_max),
             "late_us": stats(self._late_hist, self._late_max),
             "skipped_periods": self.skipped_periods,
+            "time_scale": self.time_scale,
             "over_us_max": round(self._over_max),
             "cpu_share": round(g.share, 4),
             "cpu_share_max": round(g.share_max, 4),

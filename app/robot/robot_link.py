@@ -61,10 +61,15 @@ class RobotLinkConfig:
     into a command after hold. kp, kd: the hold gains; damping uses kd alone. q_lower,
     q_upper: the joints' position limits (rad or m, joint order); every set-point the robot
     applies is clipped into them, its velocity target zeroed where clipped (empty: no limits,
-    for a vendor layer that clips itself)."""
+    for a vendor layer that clips itself). time_scale: robot seconds per wall second (1 on a
+    real robot; a simulated one may run slower on a host too slow to keep up, and tells the
+    console in INFO): the loop ticks every ``1 / (rate_hz · time_scale)`` wall seconds, and the
+    held command's extrapolation and the ramp run on robot time. The watchdog is in wall
+    seconds: it guards the link, whose messages travel in wall time."""
 
     robot_id: str
     rate_hz: float = 1000.0
+    time_scale: float = 1.0
     watchdog_s: float = 0.05
     ramp_s: float = 0.5
     kp: tuple[float, ...] = ()
@@ -80,6 +85,8 @@ class RobotLink:
         self.io, self.cfg = io, cfg
         self.names = tuple(io.joint_names)
         n = self.n = len(self.names)
+        if not 0.0 < cfg.time_scale <= 1.0:
+            raise ValueError(f"time scale {cfg.time_scale:g}: robot seconds per wall second, in (0, 1]")
         self.kp, self.kd = np.asarray(cfg.kp, float), np.asarray(cfg.kd, float)
         if self.kp.shape != (n,) or self.kd.shape != (n,):
             raise ValueError(f"hold gains: {n} joints need {n} kp and kd values")
@@ -165,7 +172,12 @@ class RobotLink:
 
     def _on_info(self, query: zenoh.Query) -> None:
         info = wire.RobotInfo(
-            self.session_id, self.cfg.robot_id, self.names, self.cfg.rate_hz, self.cfg.watchdog_s
+            self.session_id,
+            self.cfg.robot_id,
+            self.names,
+            self.cfg.rate_hz,
+            self.cfg.watchdog_s,
+            self.cfg.time_scale,
         )
         query.reply(self.keys.info, wire.encode_info(info, time.monotonic()))
 
@@ -225,7 +237,8 @@ class RobotLink:
         """Until :meth:`stop`: each period take the newest command, run the mode machine
         and the watchdog, apply, step the robot, publish its state."""
         n, io, cfg = self.n, self.io, self.cfg
-        period = 1.0 / cfg.rate_hz
+        scale = cfg.time_scale
+        period = 1.0 / (cfg.rate_hz * scale)  # wall seconds per tick
         zeros = np.zeros(n)
         hold_q = io.read().q.copy()
         hold = JointCommand(hold_q, zeros, zeros, self.kp, self.kd)
@@ -281,9 +294,9 @@ class RobotLink:
                         self._cmd_ages[self._n_ages % self._cmd_ages.size] = (now - t_arr) * 1e3
                         self._n_ages += 1
                     # the set-point moves on along q̇_d while the command is held
-                    np.multiply(cmd.dq, now - t_arr, out=q_eff)
+                    np.multiply(cmd.dq, (now - t_arr) * scale, out=q_eff)
                     q_eff += cmd.q
-                    a = (now - ramp_t0) / cfg.ramp_s if cfg.ramp_s > 0 else 1.0
+                    a = (now - ramp_t0) * scale / cfg.ramp_s if cfg.ramp_s > 0 else 1.0
                     if a < 1.0:
                         q_eff *= a
                         q_eff += (1.0 - a) * ramp_from
@@ -349,10 +362,11 @@ class RobotLink:
             "overruns": self.overruns,
             "commands": self.commands,
             "robot_time_s": self.robot_t,  # (the loop's; the IO is the loop thread's alone)
-            "rates_hz": {
+            "time_scale": self.cfg.time_scale,
+            "rates_hz": {  # per wall second
                 "loop": self.ticks / wall if wall > 0 else 0.0,  # = the state messages' rate
                 "commands": self.commands / wall if wall > 0 else 0.0,
-                "target": self.cfg.rate_hz,
+                "target": self.cfg.rate_hz * self.cfg.time_scale,
             },
             "latency_ms": {
                 "cmd_arrival_to_use_median": float(np.median(ages)) if ages.size else None,

@@ -2,7 +2,8 @@
 
 The role ``unitree_mujoco`` plays for Unitree's SDK: the robot end of the link
 (:class:`~app.robot.robot_link.RobotLink`) on a simulated robot that runs its PD loop in
-real time (one physics step per period, ``--rate`` Hz). ``GET /state`` on
+real time (one physics step per period, ``--rate`` Hz), or slower on a host that cannot
+keep up (``--time-scale``, which the console adopts from INFO). ``GET /state`` on
 ``--status-port`` reports the link's mode, watchdog trips and reaction, rejected
 messages, rates and latencies.
 """
@@ -66,11 +67,16 @@ class RobotSimConfig:
     status_port: int | None = None
     watchdog_ms: float = 50.0
     rate_hz: float = 1000.0
+    time_scale: float = 1.0  # robot seconds per wall second (RobotLinkConfig.time_scale)
 
 
 def run_robot_sim(cfg: RobotSimConfig) -> int:
     from pathlib import Path
 
+    if not 0.0 < cfg.time_scale <= 1.0:  # (not NaN either)
+        print(f"lta-console robot-sim: --time-scale {cfg.time_scale:g}: robot seconds per wall second, "
+              "in (0, 1] (1: real time)", file=sys.stderr)  # fmt: skip
+        return 2
     desc = registry.get(cfg.robot)
     sim = MujocoSim(desc, home_configuration(desc))
     period = 1.0 / cfg.rate_hz
@@ -84,6 +90,7 @@ def run_robot_sim(cfg: RobotSimConfig) -> int:
         RobotLinkConfig(
             robot_id=cfg.robot_id or desc.name,
             rate_hz=cfg.rate_hz,
+            time_scale=cfg.time_scale,
             watchdog_s=cfg.watchdog_ms * 1e-3,
             kp=tuple(j.kp for j in desc.joints),
             kd=tuple(j.kd for j in desc.joints),
@@ -99,9 +106,10 @@ def run_robot_sim(cfg: RobotSimConfig) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: (stop.set(), link.stop()))
+    slow = f" of robot time, {cfg.time_scale:g}x real time" if cfg.time_scale != 1.0 else ""
     where = f"  (status: http://{cfg.status_host}:{status.port}/state)" if status else ""
     print(f"lta-console robot-sim: {desc.name} as lta/{link.keys.robot_id} on {', '.join(cfg.listen)}"
-          f" at {cfg.rate_hz:g} Hz, watchdog {cfg.watchdog_ms:g} ms{where}", flush=True)  # fmt: skip
+          f" at {cfg.rate_hz:g} Hz{slow}, watchdog {cfg.watchdog_ms:g} ms{where}", flush=True)  # fmt: skip
     try:
         link.run()
     finally:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import struct
 import zlib
 
@@ -73,7 +74,7 @@ def test_command_round_trips_and_is_little_endian_at_documented_offsets():
     for a, b in [(d.q, c.q), (d.dq, c.dq), (d.tau_ff, c.tau_ff), (d.kp, c.kp), (d.kd, c.kd)]:
         np.testing.assert_array_equal(a, b)
     # docs/wire.md: magic, version, kind, joints at 0..7; q[0] right after the 32-byte header
-    assert buf[:4] == b"LTAW" and buf[4] == 1 and buf[5] == 3
+    assert buf[:4] == b"LTAW" and buf[4] == wire.SCHEMA_VERSION == 2 and buf[5] == 3
     assert struct.unpack_from("<H", buf, 6)[0] == N
     assert struct.unpack_from("<d", buf, 32)[0] == c.q[0]
     assert struct.unpack_from("<d", buf, 32 + 8 * 4 * N)[0] == c.kd[0]
@@ -86,7 +87,7 @@ def test_command_round_trips_and_is_little_endian_at_documented_offsets():
         (lambda b: b[:10], "shorter than header"),
         (lambda b: bytes([b[0] ^ 1]) + b[1:], "magic"),
         (lambda b: b[:40] + bytes([b[40] ^ 0xFF]) + b[41:], "CRC"),
-        (lambda b: _recrc(bytearray(b[:4] + b"\x02" + b[5:])), "schema version 2"),
+        (lambda b: _recrc(bytearray(b[:4] + b"\x01" + b[5:])), "schema version 1"),  # an older peer
         (lambda b: _recrc(bytearray(b[:5] + b"\x63" + b[6:])), "unknown message kind"),
         (lambda b: _recrc(bytearray(b[:6] + struct.pack("<H", N - 1) + b[8:])), "joints"),
         (lambda b: _recrc(bytearray(b[:32] + struct.pack("<d", float("nan")) + b[40:])), "non-finite"),
@@ -113,7 +114,12 @@ def test_a_state_is_not_taken_for_a_command_and_non_finite_state_is_refused():
 
 def test_info_claim_and_mode_messages_round_trip():
     info = wire.RobotInfo(42, "b1_z1", ("FL_hip_joint", "zé_joint", "gripper"), 1000.0, 0.05)
-    assert wire.decode_info(wire.encode_info(info, 1.0)) == info
+    assert wire.decode_info(wire.encode_info(info, 1.0)) == info and info.time_scale == 1.0
+    slow = dataclasses.replace(info, time_scale=0.5)
+    assert wire.decode_info(wire.encode_info(slow, 1.0)).time_scale == 0.5
+    for scale in (0.0, 1.5, float("nan")):
+        with pytest.raises(wire.WireError, match="time scale"):
+            wire.decode_info(wire.encode_info(dataclasses.replace(info, time_scale=scale), 1.0))
     h, action, name = wire.decode_claim(wire.encode_claim(wire.ClaimAction.CLAIM, "laptop-1", 3, 8, 0.0))
     assert (action, name, h.session) == (wire.ClaimAction.CLAIM, "laptop-1", 8)
     reply = wire.ClaimReply(False, 8, "laptop-1")

@@ -60,8 +60,15 @@ def test_the_sample_clip_over_zenoh_visits_the_same_strategies_with_comparable_e
     now and then (the watchdogs themselves are tested below). At 300 ms on the robot, a
     fresh-clone suite once ended with the robot in damping: a trip in the last few hundred
     ms is not re-engaged before the replay releases control, and a release leaves damping
-    as it is (deliberately: only the guard's re-engage or an operator leaves it)."""
-    robot = RobotSim("--watchdog-ms", "1000")
+    as it is (deliberately: only the guard's re-engage or an operator leaves it).
+
+    The robot runs at half real time (``--time-scale 0.5``) and the console adopts that from
+    INFO: on a 2-core host as slow as CI's can be, the console's tick over the link takes
+    2.2-2.3 ms (median) against the 2 ms period, and a console that misses its deadlines
+    drops ticks while the robot's physics goes on. Once such a run fell in TS4's crawl, and
+    once it carried set-points past the limits; at half speed each tick has 4 ms of wall
+    time. (A real robot runs at 1; nothing else about the link changes.)"""
+    robot = RobotSim("--watchdog-ms", "1000", "--time-scale", "0.5")
     zr = tmp_path / "zenoh.json"
     p = run_cli("replay", str(CLIP), "--backend", "zenoh", "--connect", robot.endpoint, "--stale-ms", "300",
                 "--report", str(zr))  # fmt: skip
@@ -76,6 +83,7 @@ def test_the_sample_clip_over_zenoh_visits_the_same_strategies_with_comparable_e
     link = z["link"]
     assert link["holds_control"] and link["rtt_ms"]["n"] > 1000 and link["rejected"]["malformed"] == 0
     assert z["paced"]["ticks"] == round(z["sim_time_s"] / 0.002)
+    assert z["paced"]["time_scale"] == 0.5 == robot_state["time_scale"]  # adopted from INFO
     # the robot applied the commands (and ended holding: the replay released control)
     assert robot_state["commands"] > 0.9 * z["paced"]["ticks"] and robot_state["mode"] == "hold", robot_state
     assert robot_state["holder"] is None
@@ -222,6 +230,12 @@ def test_one_controller_at_a_time_while_view_only_consoles_watch():
     b.close()
 
 
+@pytest.mark.parametrize("scale", ["0", "1.5", "nan"])
+def test_robot_sim_refuses_a_time_scale_outside_0_to_1(scale):
+    p = run_cli("robot-sim", "--listen", f"tcp/127.0.0.1:{free_port()}", "--time-scale", scale)
+    assert p.returncode == 2 and f"--time-scale {scale}: robot seconds per wall second" in p.stderr
+
+
 def test_an_unreachable_robot_is_named_with_its_endpoint():
     opts = BackendOptions(connect=("tcp/127.0.0.1:9",), connect_timeout_s=0.5)
     with pytest.raises(RobotLinkError, match=r"no robot 'b1_z1'.*tcp/127.0.0.1:9"):
@@ -331,3 +345,38 @@ def test_a_command_held_through_a_console_stall_never_carries_a_joint_past_its_l
     at_limit = [adq for aq, adq in held if aq[k] == j[k].upper]
     assert at_limit and all(adq[k] == 0.0 and adq[0] == 0.0 for adq in at_limit)
     assert all(j[i].lower <= aq[i] <= j[i].upper for aq, _ in held for i in range(len(j)))
+
+
+@pytest.mark.parametrize("scale", [1.0, 0.5])
+def test_a_slowed_robot_moves_a_held_set_point_on_robot_time(scale):
+    """``time_scale`` < 1 (robot-sim slower than real time): the held command's set-point
+    moves along q̇_d by robot time, ``q̇ · age · scale``, so in the wall seconds before the
+    watchdog trips it travels ``scale`` times as far as on a real-time robot."""
+    io = _RecordingIO()
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    j = DESC.joints
+    kp, kd = tuple(x.kp for x in j), tuple(x.kd for x in j)
+    watchdog = 0.4
+    cfg = RobotLinkConfig("b1_z1", watchdog_s=watchdog, ramp_s=0.0, kp=kp, kd=kd, time_scale=scale,
+                          q_lower=tuple(x.lower for x in j), q_upper=tuple(x.upper for x in j))  # fmt: skip
+    link = RobotLink(io, cfg, BackendOptions(listen=(ep,)))
+    th = threading.Thread(target=link.run, daemon=True)
+    th.start()
+    b = ZenohBackend(DESC, home_configuration(DESC), BackendOptions(connect=(ep,)))
+    k = int(np.argmax([x.upper - x.lower for x in j]))  # room for 0.2 rad either way
+    try:
+        b.connect()
+        assert b.time_scale == scale  # INFO tells the console
+        q, dq = io.state.q.copy(), np.zeros(len(j))
+        q[k], dq[k] = 0.5 * (j[k].lower + j[k].upper), 0.5  # rad, rad/s
+        b.send(JointCommand(q, dq, np.zeros(len(j)), np.array(kp), np.array(kd)))
+        wait_until(lambda: link.mode.name == "DAMPING", "the watchdog trips")
+    finally:
+        b.close()
+        link.stop()
+        th.join(10)
+        link.close()
+    travel = max(aq[k] - q[k] for aq, _ in io.applied if aq[k] != io.state.q[k])  # not hold/damping
+    # The last held tick comes at most ``watchdog`` wall seconds after the command arrived;
+    # the lower bound allows a 200 ms stall of this host before it.
+    assert 0.5 * 0.5 * scale * watchdog < travel <= 0.5 * scale * watchdog + 1e-9
