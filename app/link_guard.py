@@ -24,6 +24,7 @@ import numpy as np
 from app.backends import wire
 from app.backends.base import Backend, BackendMode, SimulatedBackend
 from app.loop.clocks import PacedClock, SimClock
+from app.loop.heap import HeapWatch
 from lta_control.controller import Controller
 from lta_control.types import JointCommand, MeasuredState
 
@@ -135,9 +136,12 @@ def clock_and_controller(
     return clock, guard, guard
 
 
-def remote_report(name: str, backend: Backend, guard: LinkGuard, clock: PacedClock) -> dict:
+def remote_report(
+    name: str, backend: Backend, guard: LinkGuard, clock: PacedClock, heap: HeapWatch | None = None
+) -> dict:
     """The report fields of a run on a remote robot: the link's figures (round trips,
-    rejected messages, the robot's mode), the guard's alarms and the paced loop's misses."""
+    rejected messages, the robot's mode), the guard's alarms and the paced loop's misses
+    (with the garbage collections per generation during the loop, given its ``heap``)."""
     status = backend.link_status() if hasattr(backend, "link_status") else {}
     return {
         "backend": name,
@@ -148,5 +152,6 @@ def remote_report(name: str, backend: Backend, guard: LinkGuard, clock: PacedClo
             "skipped_periods": clock.skipped_periods,
             "time_scale": clock.time_scale,
             "work_us": clock.timing().get("work_us"),
+            "gc_collections": None if heap is None else heap.collections(),
         },
     }

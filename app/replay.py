@@ -26,6 +26,7 @@ from app.backends.registry import open_backend
 from app.calibration import CalibrationError, apply_thresholds, check_skeleton, load_calibration
 from app.link_guard import clock_and_controller, remote_report
 from app.loop.clocks import PacedClock
+from app.loop.heap import heap_for
 from app.loop.runner import ControlLoop, TickRecord
 from app.metrics import TickInfo
 from app.metrics_worker import InlineMetrics, MetricsProcess, MetricsSetup
@@ -210,10 +211,12 @@ def run_replay(
     clock, controller, guard = clock_and_controller(sim, ctl, dt, n_ticks, cfg.link.stale_s)
     remote = None
     try:
-        ControlLoop(sim, controller, source, clock, sinks).run()
+        # paced on a remote robot: no full collections mid-run (app.loop.heap)
+        with heap_for(clock) as heap:
+            ControlLoop(sim, controller, source, clock, sinks).run()
         if guard is not None:
             assert isinstance(clock, PacedClock)
-            remote = remote_report(cfg.backend, sim, guard, clock)
+            remote = remote_report(cfg.backend, sim, guard, clock, heap)
             sim.close()  # release control at once: the robot holds instead of tripping
         summary = metrics.finish()  # waits for the worker's last batch: inside the timed span
         wall = clock.stop_timer()

@@ -11,7 +11,6 @@ queue that a thread in the child forwards to ``ControlService.submit``.
 
 from __future__ import annotations
 
-import gc
 import multiprocessing as mp
 import os
 import queue
@@ -20,6 +19,7 @@ from dataclasses import dataclass
 
 from app import idle_filler
 from app.backends.base import SceneDescription
+from app.loop.heap import SERVE_THRESHOLDS, real_time_heap
 from app.service import TUNABLE, ControlService, ServeConfig, ServiceError
 from app.snapshot import Snapshot
 
@@ -108,11 +108,6 @@ def _serve(cfg: ServeConfig, commands: mp.Queue, snapshots, ready, split, filled
         )
     )
     svc.on_publish = snapshots.send
-    # A full (generation 2) collection walks every object the robot models own and took
-    # several ms mid-tick; freeze what exists now and collect the young generations only.
-    gc.collect()
-    gc.freeze()
-    gc.set_threshold(50_000, 50, 1_000_000)
 
     parent = os.getppid()
 
@@ -131,7 +126,8 @@ def _serve(cfg: ServeConfig, commands: mp.Queue, snapshots, ready, split, filled
             svc.submit(kind, value)
 
     threading.Thread(target=forward, name="commands", daemon=True).start()
-    svc.run_here()
+    with real_time_heap(SERVE_THRESHOLDS):  # no full collection mid-tick (app.loop.heap)
+        svc.run_here()
     snapshots.send(None)  # end of stream
 
 

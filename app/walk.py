@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from app.link_guard import clock_and_controller, remote_report
+from app.loop.heap import heap_for
 from app.loop.runner import ControlLoop, TickRecord
 from app.velocity_profile import ProfileSample, VelocityProfile
 from app.walk_config import GAIT_CHOICES, MIN_STRIDE_S, WalkConfig, WalkError, check, start
@@ -70,8 +71,10 @@ def run_walk(cfg: WalkConfig, profile: VelocityProfile) -> dict:
             print(line, flush=True)
         sinks.append(telemetry)
     try:
-        ControlLoop(sim, controller, profile.at, clock, sinks).run()
-        remote = None if guard is None else remote_report(cfg.backend, sim, guard, clock)  # type: ignore[arg-type]
+        # paced on a remote robot: no full collections mid-run (app.loop.heap)
+        with heap_for(clock) as heap:
+            ControlLoop(sim, controller, profile.at, clock, sinks).run()
+        remote = None if guard is None else remote_report(cfg.backend, sim, guard, clock, heap)  # type: ignore[arg-type]
         wall = clock.stop_timer()
     finally:
         if telemetry is not None:

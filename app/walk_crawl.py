@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 
 from app.link_guard import clock_and_controller, remote_report
+from app.loop.heap import heap_for
 from app.loop.runner import ControlLoop, TickRecord
 from app.velocity_profile import ProfileSample, VelocityProfile
 from app.walk_config import MIN_STRIDE_S, WalkConfig, start
@@ -51,8 +52,9 @@ def run_crawl(cfg: WalkConfig, profile: VelocityProfile) -> dict:
     )
     try:
         sink = _CrawlSink(ctl_loop, rec)
-        ControlLoop(sim, controller, profile.at, clock, [sink]).run()
-        remote = None if guard is None else remote_report(cfg.backend, sim, guard, clock)  # type: ignore[arg-type]
+        with heap_for(clock) as heap:  # paced on a remote robot: no full collections mid-run
+            ControlLoop(sim, controller, profile.at, clock, [sink]).run()
+        remote = None if guard is None else remote_report(cfg.backend, sim, guard, clock, heap)  # type: ignore[arg-type]
     finally:
         sim.close()
     wall = clock.stop_timer()

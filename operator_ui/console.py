@@ -338,8 +338,10 @@ class Console:
         err = "-" if snap.ee_error_mm is None else f"{snap.ee_error_mm:.1f} mm"
         margin = "-" if snap.com_margin_mm is None else f"{snap.com_margin_mm:.0f} mm"
         contacts = " ".join(k for k, c in zip(("FL", "FR", "RL", "RR"), snap.contacts, strict=True) if c)
+        scale = snap.timing.get("time_scale", 1.0)  # a robot-sim slower than real time
+        slow = f" (robot at {scale:g}× real time)" if scale != 1.0 else ""
         self.status_md.content = (
-            f"loop **{snap.loop_hz:.0f} Hz**, tick {snap.tick_us:.0f} µs, QP {snap.qp_us:.0f} µs, "
+            f"loop **{snap.loop_hz:.0f} Hz**{slow}, tick {snap.tick_us:.0f} µs, QP {snap.qp_us:.0f} µs, "
             f"misses {snap.deadline_misses}/{snap.ticks}  \n"
             f"EE [{ee[0]:.3f}, {ee[1]:.3f}, {ee[2]:.3f}] m, tracking error {err}, CoM margin {margin}  \n"
             f"contacts: {contacts or 'none'}; QP failures {snap.qp_failures}"

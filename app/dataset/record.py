@@ -30,6 +30,7 @@ from app.dataset.layout import DatasetError, check_fps
 from app.dataset.mocap_segment import BvhText
 from app.dataset.writer import DatasetWriter
 from app.loop.clocks import PacedClock, SimClock
+from app.loop.heap import heap_for
 from app.loop.runner import ControlLoop
 from app.serve_input import InputError, ServeInput
 from lta_control.teleop.config import TeleopConfig
@@ -155,7 +156,8 @@ def _episode(
     else:
         clock = SimClock(dt, n_ticks)
     try:
-        ControlLoop(sim, ctl, lambda t: inp.frame(t, dt), clock, sinks).run()
+        with heap_for(clock):  # live: no full collections mid-run
+            ControlLoop(sim, ctl, lambda t: inp.frame(t, dt), clock, sinks).run()
     except BaseException:
         writer.discard_episode(ep)
         raise

@@ -84,6 +84,7 @@ def test_the_sample_clip_over_zenoh_visits_the_same_strategies_with_comparable_e
     assert link["holds_control"] and link["rtt_ms"]["n"] > 1000 and link["rejected"]["malformed"] == 0
     assert z["paced"]["ticks"] == round(z["sim_time_s"] / 0.002)
     assert z["paced"]["time_scale"] == 0.5 == robot_state["time_scale"]  # adopted from INFO
+    assert len(z["paced"]["gc_collections"]) == 3  # counted inside the frozen heap (app.loop.heap)
     # the robot applied the commands (and ended holding: the replay released control)
     assert robot_state["commands"] > 0.9 * z["paced"]["ticks"] and robot_state["mode"] == "hold", robot_state
     assert robot_state["holder"] is None
@@ -245,10 +246,11 @@ def test_an_unreachable_robot_is_named_with_its_endpoint():
 def test_the_console_drives_a_remote_robot_and_shows_an_alarm_when_its_state_goes_stale():
     from serve_helpers import Served
 
-    robot = RobotSim()
+    robot = RobotSim("--time-scale", "0.5")  # serve adopts it too (and shows it)
     served = Served("--backend", "zenoh", "--connect", robot.endpoint, "--duration", "300")
     try:
         served.ticks_after(200, "the console's loop runs on the remote robot")
+        wait_until(lambda: served.state()["timing"].get("time_scale") == 0.5, "the robot's time scale")
         s = robot.state()
         assert s["mode"] == "run" and s["holder"] is not None and s["commands"] > 0
         assert abs(served.state()["base_pos"][2] - DESC.home_base_height) < 0.1  # the robot's pose
