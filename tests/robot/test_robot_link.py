@@ -314,15 +314,15 @@ class _RecordingIO:
         time.sleep(0.001)  # the stand-in hardware's period, not a synchronisation
 
 
-def test_a_command_held_through_a_console_stall_never_carries_a_joint_past_its_limit():
-    """The robot moves a held set-point on along q̇_d (latency compensation); a command at a
-    limit with an outward velocity, then silence (a stalled console), must stop at the limit
-    with the outward velocity target dropped, until the watchdog damps."""
-    io = _RecordingIO()
+def _hold_until_damping(
+    io: _RecordingIO, q: np.ndarray, dq: np.ndarray, watchdog_s: float, time_scale: float = 1.0
+) -> ZenohBackend:
+    """A real RobotLink (the description's limits, no ramp) on ``io`` and a real
+    ZenohBackend: one command (q, q̇), then silence until the robot's watchdog damps."""
     ep = f"tcp/127.0.0.1:{free_port()}"
     j = DESC.joints
     kp, kd = tuple(x.kp for x in j), tuple(x.kd for x in j)
-    cfg = RobotLinkConfig("b1_z1", watchdog_s=0.2, ramp_s=0.0, kp=kp, kd=kd,
+    cfg = RobotLinkConfig("b1_z1", watchdog_s=watchdog_s, ramp_s=0.0, kp=kp, kd=kd, time_scale=time_scale,
                           q_lower=tuple(x.lower for x in j), q_upper=tuple(x.upper for x in j))  # fmt: skip
     link = RobotLink(io, cfg, BackendOptions(listen=(ep,)))
     th = threading.Thread(target=link.run, daemon=True)
@@ -330,10 +330,6 @@ def test_a_command_held_through_a_console_stall_never_carries_a_joint_past_its_l
     b = ZenohBackend(DESC, home_configuration(DESC), BackendOptions(connect=(ep,)))
     try:
         b.connect()
-        k = next(i for i, x in enumerate(j) if x.name.endswith("calf_joint"))
-        q, dq = io.state.q.copy(), np.zeros(len(j))
-        q[k], dq[k] = j[k].upper - 1e-3, 2.0  # 1 mrad inside, moving out at 2 rad/s
-        q[0], dq[0] = j[0].lower + 1e-3, -2.0
         b.send(JointCommand(q, dq, np.zeros(len(j)), np.array(kp), np.array(kd)))
         wait_until(lambda: link.mode.name == "DAMPING", "the watchdog trips")
     finally:
@@ -341,6 +337,20 @@ def test_a_command_held_through_a_console_stall_never_carries_a_joint_past_its_l
         link.stop()
         th.join(10)
         link.close()
+    return b
+
+
+def test_a_command_held_through_a_console_stall_never_carries_a_joint_past_its_limit():
+    """The robot moves a held set-point on along q̇_d (latency compensation); a command at a
+    limit with an outward velocity, then silence (a stalled console), must stop at the limit
+    with the outward velocity target dropped, until the watchdog damps."""
+    io = _RecordingIO()
+    j = DESC.joints
+    k = next(i for i, x in enumerate(j) if x.name.endswith("calf_joint"))
+    q, dq = io.state.q.copy(), np.zeros(len(j))
+    q[k], dq[k] = j[k].upper - 1e-3, 2.0  # 1 mrad inside, moving out at 2 rad/s
+    q[0], dq[0] = j[0].lower + 1e-3, -2.0
+    _hold_until_damping(io, q, dq, watchdog_s=0.2)
     held = [(aq, adq) for aq, adq in io.applied if aq[k] != io.state.q[k]]  # not hold/damping
     assert len(held) > 50  # the held command was applied for many periods before damping
     assert max(aq[k] for aq, _ in held) == j[k].upper and min(aq[0] for aq, _ in held) == j[0].lower
@@ -355,29 +365,13 @@ def test_a_slowed_robot_moves_a_held_set_point_on_robot_time(scale):
     moves along q̇_d by robot time, ``q̇ · age · scale``, so in the wall seconds before the
     watchdog trips it travels ``scale`` times as far as on a real-time robot."""
     io = _RecordingIO()
-    ep = f"tcp/127.0.0.1:{free_port()}"
     j = DESC.joints
-    kp, kd = tuple(x.kp for x in j), tuple(x.kd for x in j)
-    watchdog = 0.4
-    cfg = RobotLinkConfig("b1_z1", watchdog_s=watchdog, ramp_s=0.0, kp=kp, kd=kd, time_scale=scale,
-                          q_lower=tuple(x.lower for x in j), q_upper=tuple(x.upper for x in j))  # fmt: skip
-    link = RobotLink(io, cfg, BackendOptions(listen=(ep,)))
-    th = threading.Thread(target=link.run, daemon=True)
-    th.start()
-    b = ZenohBackend(DESC, home_configuration(DESC), BackendOptions(connect=(ep,)))
     k = int(np.argmax([x.upper - x.lower for x in j]))  # room for 0.2 rad either way
-    try:
-        b.connect()
-        assert b.time_scale == scale  # INFO tells the console
-        q, dq = io.state.q.copy(), np.zeros(len(j))
-        q[k], dq[k] = 0.5 * (j[k].lower + j[k].upper), 0.5  # rad, rad/s
-        b.send(JointCommand(q, dq, np.zeros(len(j)), np.array(kp), np.array(kd)))
-        wait_until(lambda: link.mode.name == "DAMPING", "the watchdog trips")
-    finally:
-        b.close()
-        link.stop()
-        th.join(10)
-        link.close()
+    q, dq = io.state.q.copy(), np.zeros(len(j))
+    q[k], dq[k] = 0.5 * (j[k].lower + j[k].upper), 0.5  # rad, rad/s
+    watchdog = 0.4
+    b = _hold_until_damping(io, q, dq, watchdog, time_scale=scale)
+    assert b.time_scale == scale  # INFO told the console
     travel = max(aq[k] - q[k] for aq, _ in io.applied if aq[k] != io.state.q[k])  # not hold/damping
     # The last held tick comes at most ``watchdog`` wall seconds after the command arrived;
     # the lower bound allows a 200 ms stall of this host before it.
