@@ -25,6 +25,8 @@ import gc
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
+from app.loop.clocks import PacedClock
+
 #: serve's (generation 0, 1, 2) thresholds: young collections after 50 000 net allocations.
 SERVE_THRESHOLDS = (50_000, 50, 1_000_000)
 
@@ -57,6 +59,4 @@ def real_time_heap(thresholds: tuple[int, int, int] | None = None) -> Iterator[H
 def heap_for(clock: object) -> contextlib.AbstractContextManager[HeapWatch | None]:
     """:func:`real_time_heap` around a loop on a :class:`~app.loop.clocks.PacedClock`
     (deadlines); nothing around one on simulated time, whose runs a pause cannot change."""
-    from app.loop.clocks import PacedClock
-
     return real_time_heap() if isinstance(clock, PacedClock) else contextlib.nullcontext()
