@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections import deque
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +24,7 @@ from mocap_adapters.virtual_hands import RIGHT_HOME
 from operator_ui.hand_panel import HandPanel
 from operator_ui.record_panel import RecordPanel
 from operator_ui.robot_scene import RobotScene
+from operator_ui.ui_health import UiHealth
 
 # Scene legend: red ball = CoM projection, blue square = CoP, yellow = support polygon,
 # translucent red = halted feet, axes = EE target.
@@ -92,8 +94,7 @@ class Console:
         self.server.initial_camera.position = (1.6, -1.9, 1.3)
         self.server.initial_camera.look_at = (0.0, 0.0, 0.45)
         self.target_hz = ui_hz
-        self.ui_updates = 0
-        self.ui_hz = 0.0  # measured redraw rate over the last second
+        self.ui = UiHealth()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._build_scene()
@@ -106,6 +107,12 @@ class Console:
         s.add_grid("/floor", width=6.0, height=6.0, cell_size=0.25)
         info = self.service.scene
         self._hand_p = RIGHT_HOME.copy()
+        # The browser echoes each value this console sets in the "right hand" field back as an
+        # edit (seen in the log); an echo of an older value arriving after the next nudge would
+        # undo that nudge. So echoes of the values pushed lately are ignored, and one writer
+        # at a time changes the hand (viser runs callbacks on a thread pool).
+        self._hand_lock = threading.RLock()
+        self._xyz_pushed: deque[tuple[float, float, float]] = deque(maxlen=16)
         self.robot = RobotScene(s, info.robot, info.scene)
         s.add_frame("/hips", axes_length=0.15, axes_radius=0.008, position=tuple(HIP_MARKER))
         self.hand_gizmo = s.add_transform_controls(
@@ -116,10 +123,11 @@ class Console:
         def _(event) -> None:
             if not self._allowed(event):
                 return
-            p = np.array(self.hand_gizmo.position)
-            self._set_hand(p, self.hand_gizmo.wxyz)
-            if hasattr(self, "hand_xyz"):
-                self.hand_xyz.value = tuple(p)
+            with self._hand_lock:
+                p = np.array(self.hand_gizmo.position)
+                self._set_hand(p, self.hand_gizmo.wxyz)
+                if hasattr(self, "hand_xyz"):
+                    self._push_xyz(p)
 
     # -- GUI ------------------------------------------------------------------------------
     def _build_gui(self) -> None:
@@ -160,7 +168,11 @@ class Console:
             def _(e) -> None:
                 if not self._allowed(e):
                     return
-                self._move_hand(np.array(self.hand_xyz.value, dtype=float))
+                v = np.array(self.hand_xyz.value, dtype=float)
+                with self._hand_lock:
+                    if any(np.allclose(v, q, rtol=0.0, atol=1e-9) for q in self._xyz_pushed):
+                        return  # the browser echoing a value this console set
+                    self._move_hand(v)
 
             nudge = gui.add_button_group("nudge hand 2 cm", ("+x", "-x", "+y", "-y", "+z", "-z"))
 
@@ -169,9 +181,10 @@ class Console:
                 if not self._allowed(e):
                     return
                 axis = "xyz".index(e.target.value[1])
-                p = self._hand_p.copy()
-                p[axis] += 0.02 if e.target.value[0] == "+" else -0.02
-                self._move_hand(p)
+                with self._hand_lock:
+                    p = self._hand_p.copy()
+                    p[axis] += 0.02 if e.target.value[0] == "+" else -0.02
+                    self._move_hand(p)
 
         with gui.add_folder("Controls"):
             home = gui.add_button("Home (TS5)")
@@ -281,16 +294,23 @@ class Console:
 
     def _move_hand(self, p: np.ndarray) -> None:
         """Hand to ``p`` (hip frame, m) from a number field or nudge: gizmo and fields follow."""
-        self.hand_gizmo.position = tuple(p)
-        if not np.allclose(self.hand_xyz.value, p):
-            self.hand_xyz.value = tuple(p)
-        self._set_hand(p, self.hand_gizmo.wxyz)
+        with self._hand_lock:
+            self.hand_gizmo.position = tuple(p)
+            if not np.allclose(self.hand_xyz.value, p):
+                self._push_xyz(p)
+            self._set_hand(p, self.hand_gizmo.wxyz)
+
+    def _push_xyz(self, p: np.ndarray) -> None:
+        v = tuple(float(c) for c in p)
+        self._xyz_pushed.append(v)
+        self.hand_xyz.value = v
 
     def _set_hand(self, p: np.ndarray, wxyz) -> None:
         w, x, y, z = (float(c) for c in wxyz)
         R = Rotation.from_quat([x, y, z, w]).as_matrix()  # the gizmo's unit quaternion
-        self._hand_p = np.array(p, dtype=float)
-        self.service.submit("hand", (self._hand_p.copy(), R))
+        with self._hand_lock:
+            self._hand_p = np.array(p, dtype=float)
+            self.service.submit("hand", (self._hand_p.copy(), R))
 
     # -- update thread --------------------------------------------------------------------
     def start(self) -> None:
@@ -313,14 +333,25 @@ class Console:
         n_rate = 0
         while not self._stop.is_set():
             if self.server.get_clients():  # nobody watching: no redraw work
-                self.draw(self.service.snapshot())
-                self.ui_updates += 1
+                try:
+                    self.draw(self.service.snapshot())
+                except Exception as exc:  # one bad redraw must not end every later one
+                    self.ui.failed(exc)
+                self.ui.updates += 1
                 n_rate += 1
             now = time.perf_counter()
             if now - t_rate >= 1.0:
-                self.ui_hz, t_rate, n_rate = n_rate / (now - t_rate), now, 0
+                self.ui.hz, t_rate, n_rate = n_rate / (now - t_rate), now, 0
             next_t = max(next_t + period, now)
             time.sleep(max(0.0, next_t - time.perf_counter()))
+
+    @property
+    def ui_hz(self) -> float:
+        return self.ui.hz
+
+    def health(self) -> dict:
+        """The redraw thread's figures for the status endpoint (:class:`UiHealth`)."""
+        return self.ui.as_dict(self._thread is not None and self._thread.is_alive())
 
     def draw(self, snap: Snapshot) -> None:
         with self.server.atomic():
@@ -362,10 +393,10 @@ class Console:
                 f"frames {lv['frames']}, invalid {lv['invalid_frames']}, reconnects {lv['reconnects']}, "
                 f"last frame {age} ago" + (f"  \n{lv['last_error']}" if lv["last_error"] else "")
             )
-        if self.ui_updates % 3 == 0:  # flexion bars and the recorder at 10 Hz
+        if self.ui.updates % 3 == 0:  # flexion bars and the recorder at 10 Hz
             self.hand_panel.draw(snap.hands)
             self.record_panel.draw(snap.recording)
-        if self.ui_updates % 6 == 0:  # plots at 5 Hz, last 20 s
+        if self.ui.updates % 6 == 0:  # plots at 5 Hz, last 20 s
             self._plot_t = np.append(self._plot_t, snap.t)[-100:]
             for k in self._plot:
                 v = getattr(snap, k)

@@ -34,7 +34,27 @@ _THROTTLE_RAF = f"""(() => {{
 }})();"""
 
 
-def new_browser() -> webdriver.Chrome:
+# The console's 3D view out of the viewport: viser then stops drawing it (its own
+# "canvas not in view" path, as for a view scrolled off-screen) while the page still
+# receives and applies every message, scene poses included. Measured beside `serve` on a
+# 2-core host: a script call waited 1.7-2.8 s (median) for the page with the view drawn and
+# 17 ms without; the GPU-less renderer drew 0.5-1.2 frames/s of the 82 k-triangle robot.
+_SCENE_OUT_OF_VIEW = """(() => {
+  const park = () => {
+    for (const c of document.querySelectorAll('canvas')) {
+      let el = c;  // up to viser's in-view wrapper: position relative, z-index 0
+      const wrapper = (e) => e.style && e.style.zIndex === '0' && e.style.position === 'relative';
+      while (el && !wrapper(el)) el = el.parentElement;
+      if (el && el.style.transform === '') el.style.transform = 'translateX(-100000px)';
+    }
+  };
+  setInterval(park, 200);
+})();"""
+
+
+def new_browser(scene: bool = True) -> webdriver.Chrome:
+    """Headless Chromium; ``scene=False`` leaves the console's 3D view out of view, for tests
+    of the panels (what they click and read), so that the renderer is not drawing meanwhile."""
     opts = webdriver.ChromeOptions()
     opts.binary_location = CHROMIUM
     for a in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -51,6 +71,8 @@ def new_browser() -> webdriver.Chrome:
         # otherwise keeps a core busy (measured: 85-100 % of one, beside a service on 2 cores)
         # and starves the service and the dataset encoder. Still real frames of the real scene.
         d.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument", {"source": _THROTTLE_RAF})
+    if not scene:
+        d.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument", {"source": _SCENE_OUT_OF_VIEW})
     # A starved renderer is slow, not wrong: one script call may wait for it this long.
     d.set_script_timeout(120)
     d.set_page_load_timeout(120)

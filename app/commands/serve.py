@@ -102,6 +102,7 @@ def load_serve_config(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
+    import faulthandler
     import signal
     import threading
 
@@ -134,6 +135,9 @@ def run(args: argparse.Namespace) -> int:
         return 2
     from operator_ui.console import Console
 
+    # `kill -USR1 PID` prints every thread's stack to stderr: what a console whose pages
+    # stopped updating is doing, without stopping it (the tests do this when a page wait fails)
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
@@ -146,6 +150,7 @@ def run(args: argparse.Namespace) -> int:
                 service.snapshot().to_json()
                 | {
                     "ui_hz": console.ui_hz,
+                    "ui": console.health(),
                     "clients": console.clients,
                     "timing": service.snapshot().timing,
                     "scheduling": service.scene.scheduling,

@@ -8,7 +8,7 @@ from serve_helpers import Served, wait_until
 
 def test_view_only_browser_cannot_command_until_it_enters_the_token():
     s = Served("--token", "s3cret")
-    d = new_browser()
+    d = new_browser(scene=False)
     try:
         d.get(s.url)
         click(d, "TS1a")
