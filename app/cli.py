@@ -20,7 +20,7 @@ import argparse
 import sys
 
 from app.commands import calibrate, evaluate, mocap_serve, replay, robot_sim, robots, serve, train, walk
-from app.dataset import commands as dataset_commands
+from app.commands import dataset as dataset_commands
 
 #: Subcommand modules (``NAME`` or ``NAMES``, ``add_parser(sub)``, ``run(args)``), in ``--help`` order.
 COMMANDS = (

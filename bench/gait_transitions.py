@@ -26,8 +26,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.velocity_profile import parse
-from app.walk import WalkConfig, run_walk
+from app.walk.run import WalkConfig, run_walk
+from app.walk.velocity_profile import parse
 
 METHODS = ("hard", "linear", "bio")
 #: Reference row: the same profile in a fixed trot (no transitions), same seeds.

@@ -26,9 +26,9 @@ from serve_proc import write_json  # noqa: E402
 from app.backends.mujoco_sim import MujocoSim  # noqa: E402
 from app.loop.clocks import SimClock  # noqa: E402
 from app.loop.runner import ControlLoop  # noqa: E402
-from app.metrics import TickInfo  # noqa: E402
-from app.metrics_worker import InlineMetrics, MetricsSetup  # noqa: E402
-from app.replay import _BlockSource, _MetricsSink  # noqa: E402
+from app.replay.metrics import TickInfo  # noqa: E402
+from app.replay.metrics_worker import InlineMetrics, MetricsSetup  # noqa: E402
+from app.replay.run import _BlockSource, _MetricsSink  # noqa: E402
 from lta_control.teleop.controller import TeleopController  # noqa: E402
 from mocap_adapters.bvh import load_bvh  # noqa: E402
 from mocap_adapters.bvh_source import BvhReplaySource  # noqa: E402

@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from app.backends.mujoco_sim import MujocoSim  # noqa: E402
-from app.lta_m_evaluate import SHIPPED  # noqa: E402
+from app.learning.evaluate import SHIPPED  # noqa: E402
 from lta_control.estimation.state_estimator import EstimatorConfig, StateEstimator  # noqa: E402
 from lta_control.gait.gait_table import Gait  # noqa: E402
 from lta_control.gait.scheduler import VelocityCommand  # noqa: E402

@@ -33,7 +33,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from app.backends.mujoco_sim import MujocoSim
-from app.lta_m_evaluate import SHIPPED
+from app.learning.evaluate import SHIPPED
 from lta_control.estimation.state_estimator import EstimatorConfig, StateEstimator
 from lta_control.gait.gait_table import Gait
 from lta_control.gait.scheduler import VelocityCommand

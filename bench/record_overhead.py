@@ -5,9 +5,9 @@ telemetry (saved to an .rrd) on, against the same loop with both off, interleave
     python bench/record_overhead.py [--ticks 5000] [--runs 3] [--realtime] [--no-cameras]
         [--only rerun|dataset] [--json out/bench_record_overhead.json]
 
-Runs :class:`app.service.ControlService` in this process (the serve loop: ``PacedClock``,
+Runs :class:`app.serve.service.ControlService` in this process (the serve loop: ``PacedClock``,
 2 ms period) on the shipped sample clip for ``--ticks`` ticks per run. ``--realtime`` uses
-the real-time loop with ``serve``'s scheduling (``app.service_process``: SCHED_FIFO, the
+the real-time loop with ``serve``'s scheduling (``app.serve.process``: SCHED_FIFO, the
 loop pinned to the last CPU with the idle filler beside it, the helper processes — Rerun
 sender, encoder — on the other CPUs at nice +10; needs the privilege, takes a whole CPU);
 the default sleeps through each tick's slack, as the tests do, which misses more on a
@@ -31,12 +31,12 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from serve_proc import write_json
 
-from app import idle_filler
 from app.backends.mujoco_sim import MujocoSim
 from app.dataset.frame_sink import DatasetSink
 from app.dataset.writer import DatasetWriter
-from app.service import ControlService, ServeConfig
-from app.service_process import _loop_cpus, _realtime_priority
+from app.serve import idle_filler
+from app.serve.process import _loop_cpus, _realtime_priority
+from app.serve.service import ControlService, ServeConfig
 
 REPO = Path(__file__).resolve().parents[1]
 CLIP = REPO / "recordings" / "sample_all_strategies.bvh"
@@ -99,7 +99,7 @@ def main() -> None:
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
     scheduling, filler = "sleeps through the slack", None
-    if args.realtime:  # as serve's control process does (app.service_process._serve)
+    if args.realtime:  # as serve's control process does (app.serve.process._serve)
         split = _loop_cpus()
         if split is not None:
             filler = idle_filler.start(min(split[0]))

@@ -25,7 +25,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from app.replay import ReplayConfig, run_replay  # noqa: E402
+from app.replay.run import ReplayConfig, run_replay  # noqa: E402
 
 CLIP = ROOT / "recordings" / "sample_all_strategies.bvh"
 

@@ -30,7 +30,7 @@ sys.path.insert(0, str(REPO))
 
 from serve_proc import start_serve, write_json  # noqa: E402
 
-from app.service import ControlService, ServeConfig  # noqa: E402
+from app.serve.service import ControlService, ServeConfig  # noqa: E402
 
 
 def guard(seconds: float) -> dict:

@@ -4,7 +4,7 @@
         [--policy P.npz ...] [--p-amp X Y Z] [--cycle GAIT ...] [--p-shift S]
         [--json out/table61.json] [--markdown out/table61.md]
 
-Each cell is ``lta-console evaluate`` (app/lta_m_evaluate.py) run in this process; a row
+Each cell is ``lta-console evaluate`` (app/learning/evaluate.py) run in this process; a row
 gives the mean of each Table 6.1 error over the seeds, its spread (max − min) and the
 falls (``k/n``: runs that fell). The thesis' row is printed above ours. A fallen run's
 errors are its means up to the fall (shorter runs: compare falls first).
@@ -24,7 +24,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.lta_m_evaluate import CYCLE, P_AMP_THESIS, SHIPPED, evaluate, parse_cycle
+from app.learning.evaluate import CYCLE, P_AMP_THESIS, SHIPPED, evaluate, parse_cycle
 
 KEYS = ("p_err_m", "theta_err_rad", "v_b_err_mps", "c_err_avg_pct", "omega_b_err_radps")
 ROWS = (("constant", "flat"), ("constant", "rough"), ("sinusoidal", "flat"), ("sinusoidal", "rough"))

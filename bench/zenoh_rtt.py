@@ -36,7 +36,7 @@ from app.backends.options import BackendOptions  # noqa: E402
 from app.backends.zenoh_backend import ZenohBackend  # noqa: E402
 from app.loop.clocks import PacedClock  # noqa: E402
 from app.loop.runner import ControlLoop  # noqa: E402
-from app.replay import ReplayConfig, run_replay  # noqa: E402
+from app.replay.run import ReplayConfig, run_replay  # noqa: E402
 from app.robot.robot_sim import home_configuration  # noqa: E402
 from lta_control.types import JointCommand  # noqa: E402
 from robots import registry  # noqa: E402

@@ -1,7 +1,7 @@
 """The browser console (viser): scene, strategy panel, input, controls, status.
 
 The console never touches the controller: callbacks queue commands on the service
-(in its own process, :class:`~app.service_process.ServiceProcess`), and a UI thread
+(in its own process, :class:`~app.serve.process.ServiceProcess`), and a UI thread
 redraws from the service's latest snapshot at ``ui_hz``.
 """
 
@@ -17,8 +17,8 @@ import viser
 from scipy.spatial.transform import Rotation
 from viser import uplot
 
-from app.service_process import ServiceProcess
-from app.snapshot import Snapshot
+from app.serve.process import ServiceProcess
+from app.serve.snapshot import Snapshot
 from lta_control.teleop.hand_code import STRATEGY_CODES
 from mocap_adapters.virtual_hands import RIGHT_HOME
 from operator_ui.hand_panel import HandPanel

@@ -1,5 +1,5 @@
 """The console's *Hands* panel: each digit's live flexion as a bar between its open and closed
-marks, the active calibration, and the *Calibrate* button (timed prompts, app.live_calibration).
+marks, the active calibration, and the *Calibrate* button (timed prompts, app.operator.live_calibration).
 
 A bar spans flexion -0.25 .. 1.25 (0 = the open reference posture, 1 = the fist); ``|`` marks
 the decoder's open-below and close-above thresholds, so an operator sees why a digit does or

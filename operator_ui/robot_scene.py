@@ -13,7 +13,7 @@ import trimesh
 import viser
 
 from app.backends.base import SceneDescription, ScenePrimitive
-from app.snapshot import Snapshot
+from app.serve.snapshot import Snapshot
 from robots.body_meshes import body_meshes
 
 _NO_SHADOW = {"cast_shadow": False, "receive_shadow": False}

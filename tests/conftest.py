@@ -49,7 +49,7 @@ def sample_replays(tmp_path_factory) -> dict[str, tuple[dict, Path | None]]:
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
-    from app.replay import ReplayConfig, run_replay
+    from app.replay.run import ReplayConfig, run_replay
 
     trace = tmp_path_factory.mktemp("replay") / "trace.csv"
     configs = {

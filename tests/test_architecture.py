@@ -8,7 +8,11 @@ count, including function-level and ``TYPE_CHECKING`` ones) and fails on:
 - ``mocap_adapters`` importing ``lta_control.teleop`` (sources yield frames; what a
   gesture means is the teleop's business);
 - ``mujoco`` imported anywhere but ``app/backends/`` and ``robots/`` (model generation);
-- any import cycle between modules.
+- any import cycle between modules;
+- ``app`` packages importing upwards in :data:`APP_ORDER` (the CLI's verbs on top, the
+  use cases below them, the loop, sinks and backends at the bottom), a module loose at
+  ``app/``'s root, or an ``app`` package that :data:`APP_ORDER` does not place;
+- a product module over :data:`MAX_LINES` lines.
 
 The rules are checked on the real tree, and each is shown to fire on a small tree
 that breaks it.
@@ -33,6 +37,30 @@ FORBIDDEN: tuple[tuple[str, tuple[str, ...]], ...] = (
 )
 #: Where ``mujoco`` may be imported.
 MUJOCO_ALLOWED = ("app.backends", "robots")
+
+#: ``app``'s packages, top to bottom: a module may import its own package and those below
+#: it, never one above. The verbs (``cli``, ``commands``), then the use cases (``serve``
+#: records datasets and walks TS4 with π_LM; ``replay`` and ``walk`` use the operator's
+#: calibration and π_LM; ``learning`` runs the LTA-M stack), then what every use case
+#: shares: the loop, its sinks and the backends.
+APP_ORDER = (
+    "app.cli",
+    "app.commands",
+    "app.serve",
+    "app.dataset",
+    "app.replay",
+    "app.walk",
+    "app.robot",
+    "app.learning",
+    "app.operator",
+    "app.sinks",
+    "app.loop",
+    "app.backends",
+)
+#: The only modules at ``app/``'s root.
+APP_ROOT = ("app", "app.cli")
+#: One concept per module, about 400 lines at most (the style guide); a little slack.
+MAX_LINES = 420
 
 
 def module_imports(root: Path, packages: tuple[str, ...] = PACKAGES) -> dict[str, set[str]]:
@@ -70,6 +98,27 @@ def layer_violations(graph: dict[str, set[str]]) -> list[str]:
                 bad += [f"{mod} imports {d}" for d in sorted(deps) if any(_under(d, b) for b in banned)]
         if not any(_under(mod, a) for a in MUJOCO_ALLOWED) and any(_under(d, "mujoco") for d in deps):
             bad.append(f"{mod} imports mujoco (only {', '.join(MUJOCO_ALLOWED)} may)")
+    return sorted(set(bad))
+
+
+def _app_package(name: str) -> str | None:
+    return next((p for p in APP_ORDER if _under(name, p)), None)
+
+
+def app_order_violations(graph: dict[str, set[str]]) -> list[str]:
+    """Imports that go up :data:`APP_ORDER`, modules at ``app/``'s root, unplaced packages."""
+    bad = []
+    for mod, deps in graph.items():
+        if not _under(mod, "app") or mod in APP_ROOT:
+            continue
+        here = _app_package(mod)
+        if here is None:
+            bad.append(f"{mod} is in no package of APP_ORDER (app/'s root holds only cli.py)")
+            continue
+        for d in sorted(deps):
+            there = _app_package(d)
+            if there is not None and APP_ORDER.index(there) < APP_ORDER.index(here):
+                bad.append(f"{mod} imports {d} ({here} is below {there})")
     return sorted(set(bad))
 
 
@@ -123,6 +172,17 @@ def test_the_layers_import_only_downwards():
     assert layer_violations(module_imports(REPO)) == []
 
 
+def test_app_packages_import_only_down_their_order():
+    assert app_order_violations(module_imports(REPO)) == []
+
+
+def test_app_root_holds_only_the_cli():
+    assert sorted(p.name for p in (REPO / "app").iterdir() if p.suffix == ".py") == ["__init__.py", "cli.py"]
+    for pkg in (p for p in (REPO / "app").iterdir() if p.is_dir() and p.name != "__pycache__"):
+        doc = ast.get_docstring(ast.parse((pkg / "__init__.py").read_text()))
+        assert doc, f"app/{pkg.name}/__init__.py has no docstring saying what the package is"
+
+
 def test_no_module_takes_part_in_an_import_cycle():
     assert import_cycles(module_imports(REPO)) == []
 
@@ -139,17 +199,33 @@ def _tree(tmp_path: Path, files: dict[str, str]) -> dict[str, set[str]]:
     ("files", "expected"),
     [
         ({"lta_control/wbc/x.py": "import mujoco\n"}, "lta_control.wbc.x imports mujoco"),
-        ({"lta_control/x.py": "from app.service import ControlService\n"},
-         "lta_control.x imports app.service"),
+        ({"lta_control/x.py": "from app.serve.service import ControlService\n"},
+         "lta_control.x imports app.serve.service"),
         ({"lta_control/x.py": "def f():\n    import socket\n"}, "lta_control.x imports socket"),
         ({"mocap_adapters/s.py": "from lta_control.teleop.hand_code import code\n"},
          "mocap_adapters.s imports lta_control.teleop"),
         ({"operator_ui/c.py": "import mujoco\n"}, "operator_ui.c imports mujoco"),
-        ({"app/walk.py": "import mujoco\n"}, "app.walk imports mujoco (only"),
+        ({"app/walk/run.py": "import mujoco\n"}, "app.walk.run imports mujoco (only"),
     ],
 )  # fmt: skip
 def test_each_layer_rule_fires_on_a_tree_that_breaks_it(tmp_path, files, expected):
     found = layer_violations(_tree(tmp_path, files))
+    assert any(v.startswith(expected) for v in found), found
+
+
+@pytest.mark.parametrize(
+    ("files", "expected"),
+    [
+        ({"app/loop/x.py": "from app.serve.service import ControlService\n"},
+         "app.loop.x imports app.serve.service (app.loop is below app.serve)"),
+        ({"app/learning/x.py": "def f():\n    from app.commands import common\n"},
+         "app.learning.x imports app.commands"),
+        ({"app/loose.py": ""}, "app.loose is in no package"),
+        ({"app/newpkg/x.py": ""}, "app.newpkg.x is in no package"),
+    ],
+)  # fmt: skip
+def test_each_app_order_rule_fires_on_a_tree_that_breaks_it(tmp_path, files, expected):
+    found = app_order_violations(_tree(tmp_path, files))
     assert any(v.startswith(expected) for v in found), found
 
 

@@ -23,8 +23,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.calibrate import run, summary
-    from app.calibration import CalibrationError
+    from app.operator.calibrate import run, summary
+    from app.operator.calibration import CalibrationError
 
     try:
         cal = run(args.mocap, args.open_w, args.fist_w, args.out, args.mocap_template)

@@ -1,4 +1,6 @@
-"""``lta-console evaluate``: a thesis Table 6.1 experiment (LTA-M) and its errors (:mod:`app.lta_m_evaluate`).
+"""``lta-console evaluate``: a thesis Table 6.1 experiment (LTA-M) and its errors.
+
+The experiment itself is :mod:`app.learning.evaluate`.
 
 The heavy imports (torch, rsl_rl, the rollout) wait until the command runs.
 """
@@ -25,9 +27,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--p-amp",
         type=float,
         nargs=3,
-        default=[0.3, 0.3, 0.6],  # app.lta_m_evaluate.P_AMP_THESIS (not imported here: heavy)
+        default=[0.3, 0.3, 0.6],  # app.learning.evaluate.P_AMP_THESIS (not imported here: heavy)
         metavar=("X", "Y", "Z"),
-        help="p_cmd amplitudes about the nominal EE, m (default: §6.3.1 as written; app/lta_m_evaluate.py)",
+        help="p_cmd amplitudes about the nominal EE, m (default: §6.3.1 as written)",
     )
     p.add_argument(
         "--cycle",
@@ -46,6 +48,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.lta_m_evaluate import cmd_evaluate
+    from app.learning.evaluate import cmd_evaluate
 
     return cmd_evaluate(args)

@@ -21,6 +21,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.mocap_serve import main as mocap_serve
+    from app.operator.mocap_server import main as mocap_serve
 
     return mocap_serve(args)

@@ -71,8 +71,8 @@ def print_summary(report: dict) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from app.backends.registry import UnknownBackendError
-    from app.replay import ReplayConfig, ReplayError, run_replay
-    from app.teleop_toml import load_teleop_toml
+    from app.commands.teleop_toml import load_teleop_toml
+    from app.replay.run import ReplayConfig, ReplayError, run_replay
     from lta_control.errors import LtaError
     from lta_control.teleop.config import TeleopConfig
     from mocap_adapters.bvh import BvhError

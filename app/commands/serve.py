@@ -61,9 +61,9 @@ def load_serve_config(args: argparse.Namespace):
     import dataclasses
     import tomllib
 
-    from app.serve_input import MocapFilterConfig
-    from app.service import ServeConfig
-    from app.teleop_toml import teleop_config
+    from app.commands.teleop_toml import teleop_config
+    from app.operator.inputs import MocapFilterConfig
+    from app.serve.service import ServeConfig
 
     cfg = ServeConfig()
     if args.config is not None:
@@ -106,9 +106,9 @@ def run(args: argparse.Namespace) -> int:
     import signal
     import threading
 
-    from app.service import ServiceError
-    from app.service_process import ServiceProcess
-    from app.status_http import StatusServer
+    from app.serve.process import ServiceProcess
+    from app.serve.service import ServiceError
+    from app.sinks.status_http import StatusServer
 
     try:
         cfg = load_serve_config(args)

@@ -1,4 +1,6 @@
-"""``lta-console train``: train π_LM (behaviour cloning warm start + PPO with rsl_rl, :mod:`app.lta_m_train`).
+"""``lta-console train``: train π_LM (behaviour cloning warm start + PPO with rsl_rl).
+
+The training itself is :mod:`app.learning.train`.
 
 The heavy imports (torch, rsl_rl, the rollout) wait until the command runs.
 """
@@ -67,10 +69,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--min-std", type=float, default=0.2, help="the policy's action std floor (Table 5.2: 0.2)"
     )
-    p.add_argument("--bc-data", type=Path, nargs="*", help="imitation data .npz (app.lta_m_imitation)")
+    p.add_argument("--bc-data", type=Path, nargs="*", help="imitation data .npz (app.learning.imitation)")
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.lta_m_train import cmd_train
+    from app.learning.train import cmd_train
 
     return cmd_train(args)

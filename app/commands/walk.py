@@ -14,7 +14,7 @@ NAME = "walk"
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    from app.walk import GAIT_CHOICES
+    from app.walk.run import GAIT_CHOICES
 
     p = sub.add_parser("walk", help="walk the robot headless in MuJoCo (BGS + IK-WBC + estimator)")
     p.add_argument("--robot", default=registry.DEFAULT, help=f"one of {registry.names()}")
@@ -48,8 +48,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.velocity_profile import ProfileError, parse
-    from app.walk import WalkConfig, WalkError, check, run_walk
+    from app.walk.run import WalkConfig, WalkError, check, run_walk
+    from app.walk.velocity_profile import ProfileError, parse
     from lta_control.errors import LtaError
 
     if args.duration <= 0:
@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         check(cfg)
         if args.locomotion == "lta-m":
-            from app.lta_m_walk import run_lta_m_walk
+            from app.walk.lta_m import run_lta_m_walk
 
             report = run_lta_m_walk(cfg, parse(args.profile, args.duration))
         else:

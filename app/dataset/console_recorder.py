@@ -30,7 +30,7 @@ from app.dataset.layout import DatasetError, check_fps
 from app.dataset.mocap_segment import BvhText
 from app.dataset.writer import DatasetWriter, Episode
 from app.loop.runner import TickRecord
-from app.serve_input import ServeInput
+from app.operator.inputs import ServeInput
 from app.sinks.helper_process import leave_the_loop_alone
 from lta_control.teleop.record_gesture import GestureConfig, RecordGesture
 from lta_control.teleop.tick_record import TeleopTick

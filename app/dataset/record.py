@@ -23,7 +23,6 @@ from pathlib import Path
 import numpy as np
 
 from app.backends.mujoco_sim import MujocoSim
-from app.calibration import apply_thresholds
 from app.dataset.episode_mocap import LiveTrack
 from app.dataset.frame_sink import DatasetSink
 from app.dataset.layout import DatasetError, check_fps
@@ -32,7 +31,8 @@ from app.dataset.writer import DatasetWriter
 from app.loop.clocks import PacedClock, SimClock
 from app.loop.heap import heap_for
 from app.loop.runner import ControlLoop
-from app.serve_input import InputError, ServeInput
+from app.operator.calibration import apply_thresholds
+from app.operator.inputs import InputError, ServeInput
 from lta_control.teleop.config import TeleopConfig
 from lta_control.teleop.controller import TeleopController
 from robots import registry

@@ -19,7 +19,7 @@ from typing import Protocol
 
 import numpy as np
 
-from app.cpu_share_guard import CpuShareGuard
+from app.loop.cpu_share_guard import CpuShareGuard
 
 _BINS = 2000  # timing histograms: 10 µs bins, 0-20 ms (last bin: beyond)
 
@@ -78,7 +78,7 @@ class PacedClock:
 
     rest_s: sleep this long in each tick's slack, then spin to the deadline (``spin``);
     a vCPU that halts through the whole slack runs the next tick ~40 % slower.
-    max_cpu_share: the CPU-share guard's ceiling (``app.cpu_share_guard``).
+    max_cpu_share: the CPU-share guard's ceiling (``app.loop.cpu_share_guard``).
     spin False: sleep through the slack (real-time off). duration_s (wall seconds) /
     max_ticks: stop by itself (None: until :meth:`stop`). time_scale: controller seconds per
     wall second, that of a remote robot running slower than real time (INFO's time scale):

@@ -20,7 +20,7 @@ import numpy as np
 from app.backends.mujoco_sim import MujocoSim
 from app.backends.options import BackendOptions
 from app.robot.robot_link import RobotLink, RobotLinkConfig
-from app.status_http import StatusServer
+from app.sinks.status_http import StatusServer
 from lta_control.types import JointCommand, MeasuredState
 from robots import registry
 from robots.description import RobotDescription

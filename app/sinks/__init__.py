@@ -1,2 +1,1 @@
-"""Sinks of the control loop's per-tick record that leave the process: Rerun telemetry
-(``rerun_*``) and LeRobot datasets (``app.dataset``)."""
+"""Where the loop's output leaves the process: Rerun telemetry (``rerun_*``), the status endpoint."""

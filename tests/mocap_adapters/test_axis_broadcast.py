@@ -163,7 +163,7 @@ def test_a_stream_that_stops_holds_the_robot_within_the_stream_timeout(transport
     loop paced on the clock; once the stream stops, the first tick more than the 0.1 s
     stream timeout after the last frame is in TS0 (loop times of the controller's own
     ticks, read after the fact: nothing here depends on the host's speed)."""
-    from app.serve_input import ServeInput
+    from app.operator.inputs import ServeInput
 
     template = load_bvh(PN_PART1)
     clip = pn_clip(np.array([posture_row(template, "00000", "11111")] * 125))  # 1 s of TS1a

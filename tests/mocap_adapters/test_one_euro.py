@@ -89,7 +89,7 @@ def test_the_serve_toml_mocap_table_selects_the_filter(tmp_path: Path) -> None:
     f = cfg.mocap_filter.make()
     assert f is not None and f.cfg.min_cutoff_hz == 2.0 and f.cfg.beta == 0.1
     toml.write_text('[mocap]\nfilter = "kalman"\n')
-    from app.serve_input import InputError
+    from app.operator.inputs import InputError
 
     with pytest.raises(InputError, match="one_euro"):
         _load_serve_config(ns).mocap_filter.make()

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from app.lta_m_rollout import RolloutConfig, constant_commands, run_episode
+from app.learning.rollout import RolloutConfig, constant_commands, run_episode
 from lta_control.policies.lta_m_controller import LtaMController
 from lta_control.policies.mlp_policy import MlpPolicy, file_sha256
 from robots import registry

@@ -20,8 +20,8 @@ import pytest
 
 from app.backends.mujoco_sim import MujocoSim
 from app.cli import main
-from app.teleop_toml import TeleopTomlError, load_teleop_toml
-from app.ts4_policy import load_ts4_policy
+from app.commands.teleop_toml import TeleopTomlError, load_teleop_toml
+from app.learning.ts4_policy import load_ts4_policy
 from lta_control.teleop.config import TeleopConfig, TeleopConfigError
 from lta_control.teleop.controller import TeleopController
 from lta_control.teleop.lta_m_walk import LtaMWalk

@@ -13,7 +13,7 @@ import pytest
 from serve_helpers import wait_until
 
 from app.dataset.check import check_dataset
-from app.service import ControlService, ServeConfig
+from app.serve.service import ControlService, ServeConfig
 from mocap_adapters.bvh import load_bvh
 
 REPO = Path(__file__).resolve().parents[3]
@@ -134,7 +134,7 @@ def test_a_replayed_episode_keeps_the_clip_as_the_loop_read_it(service) -> None:
 
 @pytest.mark.parametrize("fps", [0, 501, 2.5, "30"])
 def test_a_bad_recording_rate_is_refused_naming_the_key(tmp_path, fps) -> None:
-    from app.service import ServiceError
+    from app.serve.service import ServiceError
 
     with pytest.raises(ServiceError, match=r"dataset_fps .*1\.\.500"):
         ControlService(ServeConfig(realtime=False, dataset=str(tmp_path / "ds"), dataset_fps=fps))

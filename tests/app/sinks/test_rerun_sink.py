@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from serve_helpers import free_port, wait_until
 
-from app.replay import ReplayConfig, run_replay
+from app.replay.run import ReplayConfig, run_replay
 from app.sinks import rerun_scene as scene
 from app.sinks.rerun_target import RerunTarget, RerunTargetError, parse_target
 

@@ -1,0 +1,1 @@
+"""π_LM's learning: training environment, imitation, cloning, PPO, Table 6.1 evaluation, model card."""

@@ -1,0 +1,1 @@
+"""The operator's input (virtual hands, a clip, a suit), its calibration, and an Axis-like BVH streamer."""
