@@ -105,6 +105,17 @@ def test_page_renders_the_robot(served, scene_browser):
             return prev is not None and float(np.abs(img - prev).mean()) < 0.5
 
         wait_until(settled, "a settled scene", every=1.0)
+        # viser's toast about the test host's software WebGL is not part of the console:
+        # close it (its own close button) so the picture shows what a user with a GPU sees
+        warning = "Software WebGL rendering"
+        close_toast = (
+            "const n = [...document.querySelectorAll('[class*=\"Notification-root\"]')]"
+            ".filter(n => n.textContent.includes(arguments[0]));"
+            "n.forEach(n => n.querySelector('button')?.click()); return n.length;"
+        )
+        wait_until(lambda: browser.execute_script(close_toast, warning) == 0, "the toast closed")
+        wait_until(lambda: not page_has(browser, warning), "no software-rendering warning")
+        wait_until(settled, "a settled scene", every=1.0)
         Path(out).parent.mkdir(parents=True, exist_ok=True)
         browser.save_screenshot(out)
 
