@@ -86,7 +86,7 @@ class TripReason(enum.IntEnum):
 
 
 class WireError(LtaError):
-    """A message that is not a valid schema-1 message of the expected shape (says why)."""
+    """A message that is not a valid message of this schema and the expected shape (says why)."""
 
 
 @dataclass(frozen=True)
@@ -298,6 +298,14 @@ def _strings(parts: tuple[str, ...]) -> bytes:
     return bytes(out)
 
 
+def _unpack_fixed(st: struct.Struct, buf: bytes, kind: Kind) -> tuple:
+    """The fixed part of a variable-length body, or WireError when the body is shorter."""
+    have = len(buf) - CRC.size - HEADER.size
+    if have < st.size:
+        raise WireError(f"{kind.name}: body of {have} bytes is shorter than its {st.size}-byte fixed part")
+    return st.unpack_from(buf, HEADER.size)
+
+
 def _read_strings(buf: bytes, off: int, end: int, count: int | None) -> list[str]:
     out = []
     while off < end and (count is None or len(out) < count):
@@ -314,6 +322,8 @@ def _read_strings(buf: bytes, off: int, end: int, count: int | None) -> list[str
         off += k
     if off != end:
         raise WireError(f"{end - off} bytes after the last string")
+    if count is not None and len(out) != count:
+        raise WireError(f"expected {count} string(s) in the body, found {len(out)}")
     return out
 
 
@@ -342,7 +352,7 @@ def decode_info(buf: bytes) -> RobotInfo:
     h = decode_header(buf)
     if h.kind is not Kind.INFO:
         raise WireError(f"expected INFO, got {h.kind.name}")
-    rate, watchdog, scale = _INFO_FIX.unpack_from(buf, HEADER.size)
+    rate, watchdog, scale = _unpack_fixed(_INFO_FIX, buf, Kind.INFO)
     if not (math.isfinite(scale) and 0.0 < scale <= 1.0):
         raise WireError(f"INFO: time scale {scale!r} is not in (0, 1]")
     names = _read_strings(buf, HEADER.size + _INFO_FIX.size, len(buf) - CRC.size, None)
@@ -364,7 +374,7 @@ def decode_claim(buf: bytes) -> tuple[Header, ClaimAction, str]:
     h = decode_header(buf)
     if h.kind is not Kind.CLAIM:
         raise WireError(f"expected CLAIM, got {h.kind.name}")
-    (action,) = _CLAIM.unpack_from(buf, HEADER.size)
+    (action,) = _unpack_fixed(_CLAIM, buf, Kind.CLAIM)
     if action not in (ClaimAction.CLAIM, ClaimAction.RELEASE):
         raise WireError(f"CLAIM: unknown action {action}")
     (name,) = _read_strings(buf, HEADER.size + _CLAIM.size, len(buf) - CRC.size, 1)
@@ -387,6 +397,6 @@ def decode_claim_reply(buf: bytes) -> ClaimReply:
     h = decode_header(buf)
     if h.kind is not Kind.CLAIM_REPLY:
         raise WireError(f"expected CLAIM_REPLY, got {h.kind.name}")
-    granted, holder = _CLAIM_REPLY.unpack_from(buf, HEADER.size)
+    granted, holder = _unpack_fixed(_CLAIM_REPLY, buf, Kind.CLAIM_REPLY)
     (name,) = _read_strings(buf, HEADER.size + _CLAIM_REPLY.size, len(buf) - CRC.size, 1)
     return ClaimReply(bool(granted), holder, name)

@@ -149,10 +149,15 @@ class ZenohBackend:
         assert self._z is not None
         stamp = time.monotonic()
         msg = wire.encode_claim(wire.ClaimAction.CLAIM, self.console, self.n, self.session_id, stamp)
+        malformed: wire.WireError | None = None
         for reply in self._z.get(self.keys.claim, payload=msg, timeout=self.opts.connect_timeout_s):
             if reply.ok is None:
                 continue
-            r = wire.decode_claim_reply(reply.ok.payload.to_bytes())
+            try:
+                r = wire.decode_claim_reply(reply.ok.payload.to_bytes())
+            except wire.WireError as exc:  # skipped: another reply may be valid
+                malformed = exc
+                continue
             self.holder = r.holder
             if r.granted:
                 self.holds_control = True
@@ -164,6 +169,10 @@ class ZenohBackend:
                 f"stop that console first"
             )
         self.close()
+        if malformed is not None:
+            raise RobotLinkError(
+                f"robot {self.keys.robot_id!r} answered the control claim with a malformed reply: {malformed}"
+            )
         raise RobotLinkError(f"robot {self.keys.robot_id!r} did not answer the control claim")
 
     def close(self) -> None:
