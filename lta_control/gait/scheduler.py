@@ -12,9 +12,9 @@ Phase (eq 4.1): leg 1's phase φ_1 advances by dt/T per tick (T the blended peri
 ``φ_i = (φ_1 + θ_i) mod 1``; a leg is in stance while ``φ_i < d`` and swings for
 ``φ_i ≥ d`` (stance first, as in the thesis). Stand (d = 1) never swings.
 
-Transitions (:class:`TransitionMethod`) blend period and duty with
-``w1 = 1 − n/D, w2 = n/D`` (eq 4.4) over ``D`` ticks and move the phase offsets by
-eq 4.8. A transition counts ticks from the tick its request is taken (n = 0, the
+Transitions (:class:`TransitionMethod`, laid out by :mod:`lta_control.gait.transitions`) blend
+period and duty with ``w1 = 1 − n/D, w2 = n/D`` (eq 4.4) over ``D`` ticks and move the phase
+offsets by eq 4.8. A transition counts ticks from the tick its request is taken (n = 0, the
 output still equals the "from" parameters) to the tick the blend reaches w2 = 1
 (output equals the new row); ``kappa`` is True on exactly those ticks, so a hard
 switch shows ``kappa`` on one tick and lasts 0 ticks.
@@ -33,14 +33,7 @@ import math
 import numpy as np
 
 from lta_control.gait.footholds import raibert_foothold
-from lta_control.gait.gait_table import (
-    FROUDE_BOUNDS,
-    GAITS,
-    Gait,
-    GaitError,
-    ladder_index,
-    select_froude_gait,
-)
+from lta_control.gait.gait_table import GAITS, Gait, GaitError, select_froude_gait
 from lta_control.gait.scheduler_types import (  # re-exported: the scheduler's public types
     _NF,
     GaitReference,
@@ -50,6 +43,7 @@ from lta_control.gait.scheduler_types import (  # re-exported: the scheduler's p
     TransitionRecord,
     VelocityCommand,
 )
+from lta_control.gait.transitions import Eq47Bounds, plan_transition
 
 
 def _wrap(x: float) -> float:
@@ -104,7 +98,7 @@ class GaitScheduler:
         self._n = 0.0
         self._D = 0.0
         self._step = 1.0
-        self._eq47: tuple[bool, float, float, float, float] | None = None
+        self._eq47: Eq47Bounds | None = None
         self._T0 = self._T1 = self._T = p.period_s
         self._d0 = self._d1 = self._d = p.duty
         self._th0 = list(p.offsets)
@@ -153,7 +147,6 @@ class GaitScheduler:
 
     # ------------------------------------------------------------ transitions
     def _begin(self, new: Gait, omega: float, t: float) -> None:
-        cfg = self.config
         if self._active:  # restart from the blended state of the previous tick
             from_label = self._target if self._w2 >= 0.5 else self._from_label
             T0, d0, th0 = self._T, self._d, list(self._th)
@@ -162,29 +155,7 @@ class GaitScheduler:
             p0 = GAITS[from_label]
             T0, d0, th0 = p0.period_s, p0.duty, list(p0.offsets)
         p1 = GAITS[new]
-        T1 = p1.period_s
-        dt = self._dt
-        mean_ticks = 0.5 * (T0 + T1) / dt  # (D_current + D_new)/2, eq 4.5
-        method = cfg.method
-        step = 1.0
-        eq47 = None
-        if method is TransitionMethod.hard:
-            D = 0.0
-        elif method is TransitionMethod.linear:
-            D = mean_ticks
-        elif method is TransitionMethod.bio:
-            # eq 4.6; Ω* ≥ Ω_crit gives C ≤ 0: we clamp to a 1-tick transition.
-            C = max(0.0, 1.0 - omega / cfg.froude_crit) * cfg.c_max
-            D = max(1.0, mean_ticks * C)
-            eq47 = self._eq47_bounds(from_label, new)
-        else:  # arbitrary, eqs 5.2, 5.3
-            C = math.exp(-2.0 * omega)
-            D = max(1.0, mean_ticks * C)
-            step = 1.0 + (self._stab_k * T0 * T0) / (self._stab_k * T1 * T1)
-        if method is TransitionMethod.linear:
-            dth = [b - a for a, b in zip(th0, p1.offsets, strict=True)]
-        else:  # eq 4.8 along the shortest way round the phase circle (ties go backwards)
-            dth = [((b - a + 0.5) % 1.0) - 0.5 for a, b in zip(th0, p1.offsets, strict=True)]
+        D, step, eq47, dth = plan_transition(self.config, from_label, new, T0, th0, omega, self._stab_k)
         self._from_label = from_label
         self._target = new
         self._active = True
@@ -193,23 +164,9 @@ class GaitScheduler:
         self._step = step
         self._eq47 = eq47
         self._T0, self._d0, self._th0 = T0, d0, th0
-        self._T1, self._d1, self._th1 = T1, p1.duty, list(p1.offsets)
+        self._T1, self._d1, self._th1 = p1.period_s, p1.duty, list(p1.offsets)
         self._dth = dth
         self._t_start = t
-
-    @staticmethod
-    def _eq47_bounds(cur: Gait, new: Gait) -> tuple[bool, float, float, float, float] | None:
-        """(up, Ω_cur^lb, Ω_cur^ub, Ω_new^lb, Ω_new^ub) for adjacent ladder gaits, else None.
-
-        Eq 4.7 needs the bounds of the current and the shift-up/-down gait; for a pair
-        that is not adjacent on :data:`FROUDE_LADDER` there are none and n advances 1/tick.
-        """
-        i, j = ladder_index(cur), ladder_index(new)
-        if i is None or j is None or abs(i - j) != 1:
-            return None
-        lb, ub = FROUDE_BOUNDS[cur]
-        nlb, nub = FROUDE_BOUNDS[new]
-        return (j > i, lb, ub, nlb, nub)
 
     # ------------------------------------------------------------------- tick
     def update(self, cmd: VelocityCommand, state: PlanarBaseState) -> GaitReference:

@@ -16,7 +16,6 @@ which overrides the hooks marked below.
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -36,6 +35,7 @@ from lta_control.teleop.ik_problem import IkProblem
 from lta_control.teleop.lta_m_walk import LtaMWalk
 from lta_control.teleop.mapping import yaw_rotation
 from lta_control.teleop.problem import Pose, StrategyUpdate
+from lta_control.teleop.robot_readouts import RobotReadouts
 from lta_control.teleop.strategies import Strategy, make_strategy
 from lta_control.teleop.strategy_id import StrategyId
 from lta_control.teleop.tick_record import TeleopTick
@@ -49,8 +49,12 @@ from lta_control.wbc.tasks import JointTask
 from robots.description import FOOT_ORDER, RobotDescription
 
 
-class TeleopController:
-    """Whole-body teleoperation of a legged manipulator (thesis Ch. 3)."""
+class TeleopController(RobotReadouts):
+    """Whole-body teleoperation of a legged manipulator (thesis Ch. 3).
+
+    What strategies read of the robot (feet, base yaw, CoM, contacts) is inherited from
+    :class:`~lta_control.teleop.robot_readouts.RobotReadouts`.
+    """
 
     #: whole-body control (tasks, halts, CoM polygon); the direct baseline has none
     wbc = True
@@ -153,17 +157,6 @@ class TeleopController:
         if self.lta_m is None:
             self.lta_m = LtaMController(self.desc, self.ts4_policy, LtaMConfig(dt=self.config.dt))
         return self.lta_m
-
-    def foot_positions(self) -> dict[str, np.ndarray]:
-        return {k: self.kin.placement(self.frames.feet[k]).translation.copy() for k in FOOT_ORDER}
-
-    def nominal_offsets(self) -> dict[str, np.ndarray]:
-        """Foot (x, y) offsets from the base in the base-yaw frame at the home pose, m."""
-        return {k: v.copy() for k, v in self._nominal.items()}
-
-    def base_yaw(self) -> float:
-        R = self.kin.placement(self.frames.base).rotation
-        return math.atan2(float(R[1, 0]), float(R[0, 0]))
 
     def begin_crawl(self, crawl: StaticCrawl) -> None:
         """Problem for a static crawl (:class:`~lta_control.teleop.crawl_problem.CrawlProblem`)."""
@@ -343,29 +336,6 @@ class TeleopController:
             return
         self.measured_com, self.measured_feet = self.measured_kin.update(m)
         self.problem.follow_measured_feet(self.measured_feet)
-
-    def support_points(self, feet: tuple[str, ...]) -> np.ndarray:
-        """(k, 2) ground positions of ``feet``: measured if available, else the IK's."""
-        if self.measured_feet is not None:
-            return np.array([self.measured_feet[k][:2] for k in feet])
-        return np.array([self.kin.placement(self.frames.feet[k]).translation[:2] for k in feet])
-
-    def com_xy(self) -> np.ndarray:
-        """CoM ground projection: measured if available, else the IK model's."""
-        return (self.measured_com if self.measured_com is not None else self.kin.com)[:2].copy()
-
-    def foot_in_contact(self, foot: str) -> bool:
-        """Measured contact of ``foot`` (True without a measurement: trust the plan)."""
-        m = self.measured
-        return m is None or bool(m.foot_contact[FOOT_ORDER.index(foot)])
-
-    def body_settled(self) -> bool:
-        """Measured base horizontal speed below ``settle_speed`` (True without a measurement)."""
-        m = self.measured
-        return (
-            m is None
-            or math.hypot(float(m.base_lin_vel[0]), float(m.base_lin_vel[1])) < self.config.settle_speed
-        )
 
     def emergency_hold(self) -> None:
         """Switch to TS0 at once, skipping any exit phase (e-stop). The IK state freezes

@@ -1,4 +1,5 @@
-"""BVH parsing, skeleton mapping, replay and the generated sample clip, on real files.
+"""BVH parsing, skeleton mapping, mirroring, interpolation and the writer's skeleton, on real
+files. Broken files: ``test_bvh_broken_files.py``; the sample clip: ``test_sample_clip.py``.
 
 The real recordings live in the read-only shared folder next to the repo
 (``../shared/mocap``); they are read in place, never copied.
@@ -6,30 +7,30 @@ The real recordings live in the read-only shared folder next to the repo
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from bvh_test_helpers import (
+    AXIS_STUDIO,
+    AXIS_STUDIO_THUMB_OPEN,
+    BANDAI,
+    MANIPNET,
+    MIXAMO,
+    MOCAP,
+    MOCAPBANK,
+    PN_DISPLACEMENT,
+    PN_LEGACY,
+    assert_same_frames,
+    mini_bvh,
+)
 from scipy.spatial.transform import Rotation
 
-from mocap_adapters.bvh import BvhClip, BvhError, load_bvh, parse_bvh
+from mocap_adapters.bvh import BvhClip, load_bvh, parse_bvh
 from mocap_adapters.bvh_source import BvhReplaySource, rotation_angle
 from mocap_adapters.bvh_writer import PN_LEGACY_SKELETON, write_bvh
 from mocap_adapters.skeleton import check_drivable, map_skeleton
 
-REPO = Path(__file__).resolve().parents[2]
-MOCAP = REPO.parent / "shared" / "mocap"
-PN_LEGACY = MOCAP / "pn_axisneuron_leftarm_fingers_part1_f0000-1099.bvh"
-PN_DISPLACEMENT = MOCAP / "pn_axisneuron_fullbody_displacement_2frames_axis-streamer.bvh"
-AXIS_STUDIO = MOCAP / "pn_axisstudio_PNS_skeleton_0frames.bvh"
-AXIS_STUDIO_THUMB_OPEN = MOCAP / "pn_axisstudio_PNS_thumb_open_skeleton_0frames.bvh"
-MIXAMO = MOCAP / "mixamo_rig_fingers_freebvh.bvh"
-MANIPNET = MOCAP / "manipnet_teapot3_rightHand.bvh"
-BANDAI = MOCAP / "bandainamco_dataset-1_bye_normal_001.bvh"
-MOCAPBANK = MOCAP / "mocapbank_test_nofingers.bvh"
-SAMPLE = REPO / "recordings" / "sample_all_strategies.bvh"
 M = np.diag([1.0, -1.0, 1.0])
 
 # file: (joints, end sites, frames, channels, frame time s) as stated in MANIFEST.md
@@ -53,16 +54,6 @@ def pn_legacy() -> BvhClip:
 @pytest.fixture(scope="module")
 def pn_source(pn_legacy: BvhClip) -> BvhReplaySource:
     return BvhReplaySource(pn_legacy)
-
-
-def _load_generator():
-    path = REPO / "recordings" / "make_sample_clip.py"
-    spec = importlib.util.spec_from_file_location("make_sample_clip", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
 
 
 # ---------------------------------------------------------------- real files
@@ -230,7 +221,7 @@ def test_manipnet_hand_only_clip_is_refused_with_a_reason() -> None:
 def test_check_drivable_names_the_missing_hand() -> None:
     clip = load_bvh(PN_LEGACY)
     assert check_drivable(clip) is None and check_drivable(clip, mirror=True) is None
-    text = _mini_bvh().replace("RightHand", "RightPaw")
+    text = mini_bvh().replace("RightHand", "RightPaw")
     reason = check_drivable(parse_bvh(text, path="mini.bvh"))
     assert reason is not None and "right hand" in reason and "mirror=True" in reason
 
@@ -266,23 +257,6 @@ def test_frame_at_interpolates_between_frames(pn_source: BvhReplaySource) -> Non
     np.testing.assert_allclose(end.left_hand.position, pn_source.frame(1099).left_hand.position)
 
 
-def _assert_same_frames(a: list, b: list) -> None:
-    assert len(a) == len(b)
-    for fa, fb in zip(a, b, strict=True):
-        assert fa.t == fb.t and fa.valid == fb.valid
-        for attr in ("right_flexion", "left_flexion", "head_rotation"):
-            x, y = getattr(fa, attr), getattr(fb, attr)
-            assert (x is None) == (y is None)
-            if x is not None:
-                np.testing.assert_allclose(x, y, atol=1e-12, equal_nan=True)
-        for attr in ("right_hand", "left_hand"):
-            x, y = getattr(fa, attr), getattr(fb, attr)
-            assert (x is None) == (y is None)
-            if x is not None:
-                np.testing.assert_allclose(x.position, y.position, atol=1e-12)
-                np.testing.assert_allclose(x.rotation, y.rotation, atol=1e-12)
-
-
 @pytest.mark.parametrize("mirror", [False, True], ids=["right", "mirror"])
 def test_frames_at_equals_frame_at(pn_source: BvhReplaySource, mirror: bool) -> None:
     """The replay loop's vectorised block sampling gives frame_at's values, clamping included."""
@@ -296,210 +270,9 @@ def test_frames_at_equals_frame_at(pn_source: BvhReplaySource, mirror: bool) -> 
         ]
     )
     times = np.concatenate([times, np.arange(0, 40) * src.frame_time])  # exact frame times (w = 0)
-    _assert_same_frames(src.frames_at(times), [src.frame_at(t) for t in times])
+    assert_same_frames(src.frames_at(times), [src.frame_at(t) for t in times])
     with pytest.raises(ValueError, match="finite"):
         src.frames_at(np.array([0.0, np.nan]))
-
-
-# ------------------------------------------------------------ broken files
-def _mini_bvh(frames: list[str] | None = None, declared: int | None = None) -> str:
-    """A small body BVH with quirks of real files: blank line after MOTION, tabs, trailing spaces."""
-    rows = frames if frames is not None else [_mini_row(k) for k in range(5)]
-    lines = [
-        "HIERARCHY",
-        "ROOT Hips",
-        "{",
-        "  OFFSET 0 90 0",
-        "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation",
-        "  JOINT Head",
-        "  {",
-        "    OFFSET 0 60 0",
-        "    CHANNELS 3 Zrotation Xrotation Yrotation",
-        "    End Site",
-        "    {",
-        "      OFFSET 0 15 0",
-        "    }",
-        "  }",
-        "  JOINT RightArm",
-        "  {",
-        "    OFFSET -20 45 0",
-        "    CHANNELS 3 Zrotation Xrotation Yrotation",
-        "    JOINT RightHand",
-        "    {",
-        "      OFFSET -50 0 0",
-        "      CHANNELS 3 Zrotation Xrotation Yrotation",
-        "      End Site",
-        "      {",
-        "        OFFSET -10 0 0",
-        "      }",
-        "    }",
-        "  }",
-        "  JOINT LeftArm",
-        "  {",
-        "    OFFSET 20 45 0",
-        "    CHANNELS 3 Zrotation Xrotation Yrotation",
-        "    JOINT LeftHand",
-        "    {",
-        "      OFFSET 50 0 0",
-        "      CHANNELS 3 Zrotation Xrotation Yrotation",
-        "      End Site",
-        "      {",
-        "        OFFSET 10 0 0",
-        "      }",
-        "    }",
-        "  }",
-        "  JOINT LeftUpLeg",
-        "  {",
-        "    OFFSET 10 0 0",
-        "    CHANNELS 3 Zrotation Xrotation Yrotation",
-        "    JOINT LeftFoot",
-        "    {",
-        "      OFFSET 0 -85 0",
-        "      CHANNELS 3 Zrotation Xrotation Yrotation",
-        "    }",
-        "  }",
-        "}",
-        "MOTION",
-        "",
-        f"Frames:\t{len(rows) if declared is None else declared}",
-        "Frame Time:\t0.01",
-    ]
-    return "\n".join(lines + [r + " " for r in rows]) + "\n"
-
-
-def _mini_row(k: int) -> str:
-    # Hips (6), Head, RightArm (Zrotation 10 deg per frame), RightHand, LeftArm, LeftHand, LeftUpLeg, LeftFoot
-    vals = [0.0, 90.0, 0.0, 0.0, 0.0, 0.0] + [0.0] * 3 + [10.0 * k, 0.0, 0.0] + [0.0] * 15
-    return " ".join(f"{v:g}" for v in vals)
-
-
-def _line_of(text: str, needle: str) -> int:
-    return next(i for i, ln in enumerate(text.split("\n"), start=1) if needle in ln)
-
-
-def test_mini_file_with_all_quirks_parses(tmp_path: Path) -> None:
-    text = _mini_bvh().replace("\n", "\r\n")
-    path = tmp_path / "quirks.bvh"
-    path.write_bytes(text.encode())
-    clip = load_bvh(path)
-    assert (clip.n_frames, clip.n_channels, len(clip.joints)) == (5, 27, 8)
-    src = BvhReplaySource(clip)
-    assert check_drivable(clip) is None and src.skeleton.unit_name == "cm"
-    f = src.frame(0)
-    np.testing.assert_allclose(f.right_hand.position, [0.0, -0.7, 0.45], atol=1e-12)  # T-pose, metres
-    np.testing.assert_allclose(f.right_hand.rotation, np.eye(3), atol=1e-12)  # identity at rest
-
-
-def _write(tmp_path: Path, name: str, text: str) -> Path:
-    path = tmp_path / name
-    path.write_text(text)
-    return path
-
-
-def test_truncated_header_raises_with_path_and_line(tmp_path: Path) -> None:
-    text = "\n".join(_mini_bvh().split("\n")[:20]) + "\n"
-    path = _write(tmp_path, "truncated.bvh", text)
-    with pytest.raises(BvhError) as e:
-        load_bvh(path)
-    assert str(e.value).startswith(f"{path}:20: ") and "end of file" in str(e.value)
-    pn_head = "\n".join(PN_LEGACY.read_text().split("\n")[:100])
-    path2 = _write(tmp_path, "pn_truncated.bvh", pn_head)
-    with pytest.raises(BvhError, match=r"^" + str(path2).replace("\\", "\\\\") + r":100: "):
-        load_bvh(path2)
-
-
-def test_bad_channels_count_raises_with_path_and_line(tmp_path: Path) -> None:
-    good = _mini_bvh()
-    text = good.replace(
-        "CHANNELS 3 Zrotation Xrotation Yrotation\n    JOINT RightHand",
-        "CHANNELS 3 Zrotation Xrotation\n    JOINT RightHand",
-    )
-    line = _line_of(good, "JOINT RightHand") - 1
-    path = _write(tmp_path, "channels.bvh", text)
-    with pytest.raises(BvhError) as e:
-        load_bvh(path)
-    assert str(e.value).startswith(f"{path}:{line}: ") and "declares 3 channels but lists 2" in str(e.value)
-    text = good.replace(
-        "CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 3 Zrotation Xrotation Wrotation", 1
-    )
-    path = _write(tmp_path, "channel_name.bvh", text)
-    with pytest.raises(BvhError, match="unknown channel 'Wrotation'; valid: Xposition"):
-        load_bvh(path)
-
-
-@pytest.mark.parametrize(
-    "garbage",
-    ["hello world\nthis is not a bvh\n", "\n\n{ JOINT x }\n", "", "\x00\x01\x02binary"],
-    ids=["text", "braces", "empty", "binary"],
-)
-def test_garbage_raises(tmp_path: Path, garbage: str) -> None:
-    path = _write(tmp_path, "garbage.bvh", garbage)
-    with pytest.raises(BvhError) as e:
-        load_bvh(path)
-    assert str(e.value).startswith(f"{path}:")
-    assert isinstance(e.value, ValueError)
-
-
-@pytest.mark.parametrize(
-    "bad",
-    ["missing", "text", "nan", "inf", "extra"],
-    ids=["missing", "non-numeric", "nan", "inf", "extra-value"],
-)
-def test_bad_motion_line_is_counted_and_skipped(tmp_path: Path, bad: str) -> None:
-    rows = [_mini_row(k) for k in range(5)]
-    vals = rows[2].split()
-    if bad == "missing":
-        vals = vals[:-1]
-    elif bad == "extra":
-        vals = [*vals, "1.0"]
-    else:
-        vals[10] = {"text": "abc", "nan": "nan", "inf": "inf"}[bad]
-    rows[2] = " ".join(vals)
-    text = _mini_bvh(rows)
-    path = _write(tmp_path, "bad_line.bvh", text)
-    clip = load_bvh(path)
-    bad_line = _line_of(text, "Frame Time") + 3
-    assert clip.invalid_lines == (bad_line,)
-    assert clip.n_frames == 5 and clip.valid.tolist() == [True, True, False, True, True]
-    assert np.isnan(clip.values[2]).all() and np.isfinite(clip.values[[0, 1, 3, 4]]).all()
-    src = BvhReplaySource(clip)
-    dt = clip.frame_time
-    assert src.frame(1).valid and not src.frame(2).valid and src.frame(3).valid
-    assert (
-        not src.frame_at(1.5 * dt).valid and not src.frame_at(2.5 * dt).valid and src.frame_at(0.5 * dt).valid
-    )
-    # the invalid frame is bridged by its valid neighbours: right hand angle 10 deg/frame
-    times = np.arange(0.0, 4.0, 0.125) * dt  # across the gap: the slow path of frames_at
-    _assert_same_frames(src.frames_at(times), [src.frame_at(t) for t in times])
-    f2 = src.frame(2)
-    assert np.isfinite(f2.right_hand.position).all()
-    assert rotation_angle(f2.right_hand.rotation) == pytest.approx(np.deg2rad(20.0), abs=1e-9)
-
-
-def test_all_motion_lines_invalid_raises(tmp_path: Path) -> None:
-    text = _mini_bvh(["1 2 3"] * 3)
-    path = _write(tmp_path, "all_bad.bvh", text)
-    with pytest.raises(BvhError) as e:
-        load_bvh(path)
-    assert str(e.value).startswith(f"{path}:{_line_of(text, 'Frame Time') + 1}: ") and "all 3" in str(e.value)
-
-
-def test_missing_frames_are_recorded(tmp_path: Path) -> None:
-    path = _write(tmp_path, "short.bvh", _mini_bvh(declared=8))
-    clip = load_bvh(path)
-    assert (clip.n_frames, clip.declared_frames, clip.missing_frames) == (5, 8, 3)
-    path = _write(tmp_path, "long.bvh", _mini_bvh(declared=3))
-    clip = load_bvh(path)
-    assert (clip.n_frames, clip.extra_lines) == (3, 2)
-
-
-# ------------------------------------------------------------- sample clip
-@pytest.fixture(scope="module")
-def generated(tmp_path_factory: pytest.TempPathFactory):
-    gen = _load_generator()
-    path = tmp_path_factory.mktemp("sample") / "sample.bvh"
-    clip, size = gen.write_sample_clip(path)
-    return gen, clip, size, BvhReplaySource(path)
 
 
 def test_writer_skeleton_matches_the_axis_neuron_legacy_hierarchy(pn_legacy: BvhClip, tmp_path: Path) -> None:
@@ -512,55 +285,3 @@ def test_writer_skeleton_matches_the_axis_neuron_legacy_hierarchy(pn_legacy: Bvh
     assert [j.channels for j in clip.joints] == [j.channels for j in pn_legacy.joints]
     pairs = zip(clip.joints[1:], pn_legacy.joints[1:], strict=True)
     assert not any(np.allclose(a.offset, b.offset) for a, b in pairs if np.linalg.norm(b.offset) > 3.0)
-
-
-def test_sample_clip_round_trips_the_commanded_hand_pose(generated) -> None:
-    gen, clip, size, src = generated
-    assert size < 4_000_000
-    assert src.frames == clip.t.size == 4151 and src.duration == pytest.approx(83.0)
-    assert check_drivable(src.clip) is None and src.frame_time == pytest.approx(0.02)
-    frames = list(src)
-    for side in ("right", "left"):
-        p = np.array([getattr(f, f"{side}_hand").position for f in frames])
-        R = np.array([getattr(f, f"{side}_hand").rotation for f in frames])
-        p_cmd, R_cmd = getattr(clip, f"{side}_position"), getattr(clip, f"{side}_rotation")
-        assert np.linalg.norm(p - p_cmd, axis=1).max() < 0.002
-        assert np.rad2deg(rotation_angle(np.swapaxes(R, 1, 2) @ R_cmd)).max() < 1.0
-    # the timeline really moves the hand: TS2b pushes it 0.20 m forward
-    starts = dict(zip([s.name for s in gen.SEGMENTS], clip.segment_starts, strict=True))
-    before = src.frame_at(starts["TS2b"]).right_hand.position
-    after = src.frame_at(starts["TS2b"] + 6.0).right_hand.position
-    np.testing.assert_allclose(after - before, [gen.TS2B_DX, 0.0, 0.0], atol=0.002)
-    np.testing.assert_allclose(clip.right_position[0], gen.RIGHT_HAND_HOME_M)
-    assert np.rad2deg(rotation_angle(np.array([f.head_rotation for f in frames]))).max() < 0.5
-
-
-def test_sample_clip_finger_codes_decode_mid_segment(generated) -> None:
-    gen, clip, _, src = generated
-    for seg, start in zip(gen.SEGMENTS, clip.segment_starts, strict=True):
-        f = src.frame_at(start + seg.duration_s / 2)
-        for code, flex in ((seg.right_code, f.right_flexion), (seg.left_code, f.left_flexion)):
-            closed = np.array([c == "1" for c in code])
-            assert np.all(flex[closed] > 0.8), (seg.name, code, flex)
-            assert np.all(flex[~closed] < 0.2), (seg.name, code, flex)
-
-
-def test_sample_clip_thumb_is_far_from_the_rest_pose_like_the_real_suit(generated) -> None:
-    """The clip's fingers move like the measured ones, not away from the rest pose: the
-    rest-pose angle of the left thumb is larger open (TS0) than closed (TS2a)."""
-    gen, clip, _, src = generated
-    starts = dict(zip([s.name for s in gen.SEGMENTS], clip.segment_starts, strict=True))
-    k_open, k_fist = (round((starts[n] + 1.0) / src.frame_time) for n in ("TS1a", "TS2a"))
-    names = [f"LeftHandThumb{k}" for k in (1, 2, 3)]
-    rest = [rotation_angle(src.clip.local_rotations(j)) for j in names]
-    angle = [np.mean([a[k] for a in rest]) for k in (k_open, k_fist)]
-    assert angle[0] > angle[1] > 0.5
-
-
-def test_committed_sample_clip_is_up_to_date(generated) -> None:
-    _, _, _, src = generated
-    committed = load_bvh(SAMPLE)
-    assert committed.values.shape == src.clip.values.shape, "run: python recordings/make_sample_clip.py"
-    assert np.abs(committed.values - src.clip.values).max() <= 0.011, (
-        "run: python recordings/make_sample_clip.py"
-    )
