@@ -1,4 +1,4 @@
-"""Replay a BVH clip as a stream of :class:`~lta_control.teleop.operator_frame.OperatorFrame`.
+"""Replay a BVH clip as a stream of :class:`~lta_control.types.OperatorFrame`.
 
 Hand poses (metres, robot axes x forward / y left / z up) are the wrist joint's
 pose relative to the hips joint, using the hips' *full* world orientation::

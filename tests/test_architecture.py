@@ -183,6 +183,17 @@ def test_app_root_holds_only_the_cli():
         assert doc, f"app/{pkg.name}/__init__.py has no docstring saying what the package is"
 
 
+def test_no_module_is_over_the_size_limit():
+    roots = (*PACKAGES, "tests", "bench", "scripts")
+    long = {
+        str(f.relative_to(REPO)): n
+        for r in roots
+        for f in (REPO / r).rglob("*.py")
+        if (n := len(f.read_text().splitlines())) > MAX_LINES
+    }
+    assert long == {}
+
+
 def test_no_module_takes_part_in_an_import_cycle():
     assert import_cycles(module_imports(REPO)) == []
 

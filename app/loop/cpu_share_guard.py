@@ -7,7 +7,7 @@ window (500 ticks, ~1 s) the loop hands this guard its thread's CPU time and the
 time of the window, and the guard lengthens the rest when the share is over its ceiling.
 
 Pure arithmetic on the two clock readings the caller passes in, so it is tested with
-made-up readings (``tests/test_cpu_share_guard.py``); what it does to a real loop's share
+made-up readings (``tests/app/loop/test_cpu_share_guard.py``); what it does to a real loop's share
 on this host is measured by ``bench/serve_guard.py``.
 """
 

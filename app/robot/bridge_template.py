@@ -16,7 +16,7 @@ To port to a robot:
    500 Hz-1 kHz cycle for :meth:`LowLevelSdk.wait_period`).
 2. Give :class:`BridgeIO` the motor index of each description joint (``motor_of``).
 3. A real robot has no ground-truth base pose: run the state estimator
-   (``lta_control.estimation.StateEstimator``) in :meth:`BridgeIO.read` on the IMU, joint
+   (``lta_control.estimation.state_estimator.StateEstimator``) in :meth:`BridgeIO.read` on the IMU, joint
    encoders and foot contacts, as ``lta-console walk`` does, and publish its estimate.
 4. Run it on the robot's computer: ``run_bridge(MySdk(), registry.get("b1_z1"),
    ("tcp/0.0.0.0:7447",))``; consoles then ``--backend zenoh --connect tcp/ROBOT:7447``.
