@@ -48,9 +48,9 @@ def docstrings(path: Path) -> list[tuple[int, str]]:
 
 
 def prose() -> list[tuple[str, str]]:
-    """(where, text) for every docstring, the README and each page under ``docs/``."""
-    out = [("README.md", (REPO / "README.md").read_text())]
-    out += [(str(p.relative_to(REPO)), p.read_text()) for p in sorted((REPO / "docs").rglob("*.md"))]
+    """(where, text) for every docstring, the READMEs and each page under ``docs/``."""
+    pages = [REPO / "README.md", REPO / "tests" / "README.md", *sorted((REPO / "docs").rglob("*.md"))]
+    out = [(str(p.relative_to(REPO)), p.read_text()) for p in pages]
     for root in DOC_ROOTS:
         for f in sorted((REPO / root).rglob("*.py")):
             out += [(f"{f.relative_to(REPO)}:{line}", doc) for line, doc in docstrings(f)]

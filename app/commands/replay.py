@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
+from app.commands.checks import DURATION_S, EXISTING_FILE, OUTPUT_FILE, SPEED
 from app.commands.common import add_link_flags, add_rerun, link_options, rerun_targets, write_report
+from app.commands.specs import ROBOT
 from robots import registry
 
 NAME = "replay"
@@ -15,22 +16,26 @@ NAME = "replay"
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("replay", help="replay a BVH clip headless through the controller and MuJoCo")
-    p.add_argument("clip", type=Path, help="BVH file (Perception Neuron / Axis Studio or any BVH with hips)")
-    p.add_argument("--robot", default=registry.DEFAULT, help=f"one of {registry.names()}")
+    p.add_argument(
+        "clip", type=EXISTING_FILE, help="BVH file (Perception Neuron / Axis Studio or any BVH with hips)"
+    )
+    p.add_argument("--robot", type=ROBOT, default=registry.DEFAULT, help=f"one of {registry.names()}")
     p.add_argument(
         "--headless", action="store_true", help="no viewer (the replay is always headless for now)"
     )
-    p.add_argument("--speed", type=float, default=1.0, help="mocap seconds per simulated second")
-    p.add_argument("--report", type=Path, help="write the report JSON here")
-    p.add_argument("--trace", type=Path, help="write one CSV row per controller tick here")
+    p.add_argument("--speed", type=SPEED, default=1.0, help="mocap seconds per simulated second")
+    p.add_argument("--report", type=OUTPUT_FILE, help="write the report JSON here")
+    p.add_argument("--trace", type=OUTPUT_FILE, help="write one CSV row per controller tick here")
     p.add_argument("--mirror", action="store_true", help="the LEFT hand is the control hand")
     p.add_argument(
-        "--duration", type=float, help="stop after this many simulated seconds (default: clip + 1 s)"
+        "--duration", type=DURATION_S, help="stop after this many simulated seconds (default: clip + 1 s)"
     )
-    p.add_argument("--calibration", type=Path, help="operator calibration TOML (lta-console calibrate)")
+    p.add_argument(
+        "--calibration", type=EXISTING_FILE, help="operator calibration TOML (lta-console calibrate)"
+    )
     p.add_argument(
         "--config",
-        type=Path,
+        type=EXISTING_FILE,
         help="TOML whose [teleop] table sets TeleopConfig fields, as serve --config's "
         '(e.g. ts4_gait = "trot", ts4_locomotion = "lta-m"); its other keys are serve\'s',
     )
@@ -77,9 +82,6 @@ def run(args: argparse.Namespace) -> int:
     from lta_control.teleop.config import TeleopConfig
     from mocap_adapters.bvh import BvhError
 
-    if not args.clip.is_file():
-        print(f"lta-console replay: {args.clip}: no such file", file=sys.stderr)
-        return 2
     rerun = rerun_targets(args, "replay")
     try:
         teleop = TeleopConfig() if args.config is None else load_teleop_toml(args.config)

@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
+from app.commands.checks import DURATION_S, OUTPUT_FILE, SEED
 from app.commands.common import add_link_flags, add_rerun, link_options, rerun_targets, write_report
+from app.commands.specs import PROFILE, ROBOT
 from robots import registry
 
 NAME = "walk"
@@ -15,19 +16,31 @@ NAME = "walk"
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     from app.walk.run import GAIT_CHOICES
+    from lta_control.gait.scheduler import TransitionMethod
 
     p = sub.add_parser("walk", help="walk the robot headless in MuJoCo (BGS + IK-WBC + estimator)")
-    p.add_argument("--robot", default=registry.DEFAULT, help=f"one of {registry.names()}")
-    p.add_argument("--gait", default="trot", help=f"one of {', '.join(GAIT_CHOICES)}")
+    p.add_argument("--robot", type=ROBOT, default=registry.DEFAULT, help=f"one of {registry.names()}")
+    p.add_argument(
+        "--gait",
+        default="trot",
+        choices=GAIT_CHOICES,
+        metavar="GAIT",
+        help=f"one of {', '.join(GAIT_CHOICES)}",
+    )
     p.add_argument(
         "--profile",
+        type=PROFILE,
         default="ramp:0.5:0.25",
         help="ramp:VMAX:ACC (forward, m/s, m/s^2) or a CSV file with t,vx,vy,wz[,gait]",
     )
-    p.add_argument("--duration", type=float, default=10.0, help="simulated seconds")
-    p.add_argument("--seed", type=int, default=0, help="friction, sensor noise and start-pose seed")
+    p.add_argument("--duration", type=DURATION_S, default=10.0, help="simulated seconds")
+    p.add_argument("--seed", type=SEED, default=0, help="friction, sensor noise and start-pose seed")
     p.add_argument(
-        "--method", default="bio", help="gait transition: hard | linear | bio (Ch. 4) | arbitrary (Ch. 5)"
+        "--method",
+        default="bio",
+        choices=[m.value for m in TransitionMethod],
+        metavar="METHOD",
+        help="gait transition: hard | linear | bio (Ch. 4) | arbitrary (Ch. 5)",
     )
     p.add_argument(
         "--state",
@@ -36,7 +49,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         choices=("estimator", "truth"),
         help="what the controller sees: the state estimator (default) or the simulator's state",
     )
-    p.add_argument("--report", type=Path, help="write the report JSON here")
+    p.add_argument("--report", type=OUTPUT_FILE, help="write the report JSON here")
     p.add_argument(
         "--locomotion",
         default="kinematic",
@@ -52,9 +65,6 @@ def run(args: argparse.Namespace) -> int:
     from app.walk.velocity_profile import ProfileError, parse
     from lta_control.errors import LtaError
 
-    if args.duration <= 0:
-        print(f"lta-console walk: --duration must be > 0, got {args.duration}", file=sys.stderr)
-        return 2
     cfg = WalkConfig(
         robot=args.robot,
         gait=args.gait,

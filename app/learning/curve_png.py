@@ -1,11 +1,11 @@
-"""Training curves as a PNG without a plotting library: ``python -m app.learning.curve_png OUT.png
-RUN_DIR[:TAG] ...`` draws each run's TensorBoard scalar (default ``loss/val`` for behaviour
-cloning runs, ``Train/mean_reward`` for PPO runs), one panel per run, min-max scaled, with
-imageio (a dependency already)."""
+"""Training curves as a PNG without a plotting library (:func:`write_curves`, run by
+``lta-console train curve OUT.png RUN_DIR[:TAG] ...``): each run's TensorBoard scalar
+(default ``loss/val`` for behaviour cloning runs, ``Train/mean_reward`` for PPO runs), one
+panel per run, min-max scaled, with imageio (a dependency already)."""
 
 from __future__ import annotations
 
-import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import imageio.v3 as iio
@@ -19,6 +19,8 @@ def _scalar(run: Path, tag: str | None) -> tuple[str, np.ndarray]:
     ea.Reload()
     tags = ea.Tags()["scalars"]
     tag = tag or ("loss/val" if "loss/val" in tags else "Train/mean_reward")
+    if tag not in tags:
+        raise ValueError(f"{run}: no TensorBoard scalar {tag!r} (found: {', '.join(tags) or 'none'})")
     return tag, np.array([e.value for e in ea.Scalars(tag)])
 
 
@@ -36,20 +38,19 @@ def _panel(y: np.ndarray, w: int = 400, h: int = 200) -> np.ndarray:
     return img
 
 
-def main(argv: list[str] | None = None) -> int:
-    a = sys.argv[1:] if argv is None else argv
-    out, runs = Path(a[0]), a[1:]
+def write_curves(out: Path, runs: Sequence[str], say: Callable[[str], None] = print) -> None:
+    """Draw ``runs`` (``RUN_DIR[:TAG]`` each) one panel under the other into the PNG ``out``;
+    ``say``: one line per run (its tag, length, first, last, min and max value).
+
+    Raises:
+        ValueError: a run without that scalar (the message lists the ones it has).
+    """
     panels = []
     for r in runs:
         path, _, tag = r.partition(":")
         name, y = _scalar(Path(path), tag or None)
-        print(
+        say(
             f"{path} {name}: n={len(y)} first={y[0]:.4g} last={y[-1]:.4g} min={y.min():.4g} max={y.max():.4g}"
         )
         panels.append(_panel(y))
     iio.imwrite(out, np.concatenate(panels, axis=0))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,6 +1,7 @@
 """Imitation data for π_LM: the kinematic walker as expert, run through the LTA-M stack.
 
-``python -m app.learning.imitation --episodes N --seed S --out out/bc/data.npz [--policy P --beta B]``
+``lta-console train imitate --episodes N --seed S --out out/bc/data.npz [--policy P --beta B]``
+(:func:`collect`; the flags are :class:`ImitationConfig`'s fields).
 
 Each episode samples a command schedule (Table 5.3 style, within what the expert was
 validated on): segments of 1.5-3 s with v_x ~ U(0, --v-max) m/s, ω_z ~ U(±--wz-max) rad/s,
@@ -15,10 +16,11 @@ lead to); with ``--policy`` and ``--beta`` < 1 the student acts (DAgger).
 
 from __future__ import annotations
 
-import argparse
-import sys
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -104,68 +106,75 @@ def cycled_commands(
     return at
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m app.learning.imitation")
-    p.add_argument("--episodes", type=int, default=10)
-    p.add_argument("--duration", type=float, default=8.0)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", type=Path, required=True)
-    p.add_argument("--policy", type=Path)
-    p.add_argument("--beta", type=float, default=1.0)
-    p.add_argument("--noise", type=float, default=0.02)
-    p.add_argument("--v-max", type=float, default=1.0)
-    p.add_argument("--wz-max", type=float, default=0.5)
-    p.add_argument("--gaits", nargs="+", default=[g.value for g in GAIT_POOL], help="gait pool to sample")
-    p.add_argument("--schedule", choices=("sampled", "cycled"), default="sampled", help="see the docstring")
-    p.add_argument(
-        "--arm-amp", type=float, nargs=3, default=(0.15, 0.15, 0.15), help="p_cmd amplitudes x y z, m"
-    )
-    p.add_argument(
-        "--arm-posture",
-        type=float,
-        help="the loco WBC's arm posture weight during collection (default: LocoWbcConfig's; "
-        "0 = off, as under the walker's legs in evaluate)",
-    )
-    a = p.parse_args(argv)
-    if a.arm_posture is not None and not a.arm_posture >= 0.0:
-        p.error(f"--arm-posture {a.arm_posture}: a weight >= 0")
-    pol = MlpPolicy.load(a.policy) if a.policy else None
+@dataclass(frozen=True)
+class ImitationConfig:
+    """What :func:`collect` records. out: the ``.npz`` written (``obs``, ``expert``).
+    episodes of ``duration_s`` s each, seeds ``seed * 1000 + episode``. policy, beta: the
+    student acting with probability 1 − beta (DAgger; None: the expert alone). noise: std
+    of the N(0, σ) on the executed leg targets, rad (DART). v_max (m/s), wz_max (rad/s),
+    gaits, schedule, arm_amp (m per axis): the command schedule (module docstring).
+    arm_posture: the loco WBC's arm posture weight (None: LocoWbcConfig's; 0: off)."""
+
+    out: Path
+    episodes: int = 10
+    duration_s: float = 8.0
+    seed: int = 0
+    policy: Path | None = None
+    beta: float = 1.0
+    noise: float = 0.02
+    v_max: float = 1.0
+    wz_max: float = 0.5
+    gaits: tuple[str, ...] = tuple(g.value for g in GAIT_POOL)
+    schedule: Literal["sampled", "cycled"] = "sampled"
+    arm_amp: tuple[float, float, float] = (0.15, 0.15, 0.15)
+    arm_posture: float | None = None
+
+
+def collect(cfg: ImitationConfig, say: Callable[[str], None] = print) -> int:
+    """Run the episodes and write ``cfg.out`` after each (atomically: readers never see a
+    half-written file); returns the number of samples. ``say``: one progress line an
+    episode. The last 0.5 s before a fall are dropped.
+
+    Raises:
+        ValueError: a negative ``arm_posture`` or an unknown gait name.
+    """
+    if cfg.arm_posture is not None and not cfg.arm_posture >= 0.0:
+        raise ValueError(f"--arm-posture {cfg.arm_posture}: a weight >= 0")
+    pool = tuple(Gait(g) for g in cfg.gaits)
+    pol = MlpPolicy.load(cfg.policy) if cfg.policy else None
     obs, exp = [], []
+    n = 0
     t0 = time.time()
-    for ep in range(a.episodes):
-        rng = np.random.default_rng(a.seed * 1000 + ep)
-        cfg = RolloutConfig(
-            duration_s=a.duration,
-            seed=a.seed * 1000 + ep,
-            beta=a.beta,
-            action_noise=a.noise,
+    for ep in range(cfg.episodes):
+        rng = np.random.default_rng(cfg.seed * 1000 + ep)
+        rcfg = RolloutConfig(
+            duration_s=cfg.duration_s,
+            seed=cfg.seed * 1000 + ep,
+            beta=cfg.beta,
+            action_noise=cfg.noise,
             record=True,
-            arm_posture_weight=a.arm_posture,
+            arm_posture_weight=cfg.arm_posture,
         )
-        pool = tuple(Gait(g) for g in a.gaits)
-        if a.schedule == "cycled":
+        if cfg.schedule == "cycled":
             cycle = tuple(g for g in pool if g is not Gait.stand) or GAIT_POOL[1:]
-            cmds = cycled_commands(rng, cycle, a.v_max, a.wz_max, tuple(a.arm_amp))
+            cmds = cycled_commands(rng, cycle, cfg.v_max, cfg.wz_max, tuple(cfg.arm_amp))
         else:
-            cmds = sampled_commands(rng, a.duration, pool, a.v_max, a.wz_max, tuple(a.arm_amp))
-        out = run_episode(cfg, pol, cmds)
+            cmds = sampled_commands(rng, cfg.duration_s, pool, cfg.v_max, cfg.wz_max, tuple(cfg.arm_amp))
+        out = run_episode(rcfg, pol, cmds)
         keep = len(out["obs"]) - (250 if out["fell"] else 0)  # drop the last 0.5 s before a fall
         if keep > 0:
             obs.append(out["obs"][:keep])
             exp.append(out["expert"][:keep])
         n = sum(len(o) for o in obs)
         el = time.time() - t0
-        print(
-            f"[{ep + 1}/{a.episodes}] fell={out['fell']} samples={n} "
-            f"elapsed={el:.0f}s eta={el / (ep + 1) * (a.episodes - ep - 1):.0f}s",
-            flush=True,
+        say(
+            f"[{ep + 1}/{cfg.episodes}] fell={out['fell']} samples={n} "
+            f"elapsed={el:.0f}s eta={el / (ep + 1) * (cfg.episodes - ep - 1):.0f}s"
         )
-        a.out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = a.out.with_suffix(".tmp.npz")
+        if not obs:
+            continue
+        cfg.out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = cfg.out.with_suffix(".tmp.npz")
         np.savez_compressed(tmp, obs=np.concatenate(obs), expert=np.concatenate(exp))
-        tmp.replace(a.out)  # readers never see a half-written file
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+        tmp.replace(cfg.out)  # readers never see a half-written file
+    return n

@@ -1,5 +1,5 @@
-"""Write the model card of a shipped π_LM: ``python -m app.learning.model_card POLICY.npz CARD.json
---command "..." [--curve F.json ...] [--eval R.json ...] [--note TEXT]``.
+"""Write the model card of a shipped π_LM (:func:`write_card`, run by ``lta-console train card
+POLICY.npz CARD.json --command "..." [--curve F.json ...] [--eval R.json ...] [--note TEXT]``).
 
 The card holds the sha256 of the file, its dimensions and metadata (samples, epochs,
 seed...), the exact command(s) that made it, a summary of each training curve (first,
@@ -8,11 +8,10 @@ best and last loss) and any evaluation reports given.
 
 from __future__ import annotations
 
-import argparse
 import json
 import platform
 import subprocess
-import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 from lta_control.policies.mlp_policy import MlpPolicy, file_sha256
@@ -34,35 +33,33 @@ def _curve_summary(path: Path) -> dict:
     }
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m app.learning.model_card")
-    p.add_argument("policy", type=Path)
-    p.add_argument("card", type=Path)
-    p.add_argument("--command", action="append", default=[])
-    p.add_argument("--curve", type=Path, action="append", default=[])
-    p.add_argument("--eval", type=Path, action="append", default=[])
-    p.add_argument("--note", default="")
-    a = p.parse_args(argv)
-    pol = MlpPolicy.load(a.policy)
+def write_card(
+    policy: Path,
+    card: Path,
+    commands: Sequence[str] = (),
+    curves: Sequence[Path] = (),
+    evals: Sequence[Path] = (),
+    note: str = "",
+) -> dict:
+    """Write ``card`` (JSON) for the policy file ``policy``; returns the card. ``commands``:
+    the exact commands that made it; ``curves``: training curve files (BC ``bc_curve.json``
+    or PPO ``curve.json``), summarised; ``evals``: evaluation report files, included whole."""
+    pol = MlpPolicy.load(policy)
     commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
-    card = {
-        "file": a.policy.name,
-        "sha256": file_sha256(a.policy),
+    out = {
+        "file": policy.name,
+        "sha256": file_sha256(policy),
         "obs_dim": pol.obs_dim,
         "act_dim": pol.act_dim,
         "hidden": [int(W.shape[0]) for W in pol.weights[:-1]],
         "activation": "LeakyReLU(0.01)",
         "meta": pol.meta,
-        "commands": a.command,
-        "curves": [_curve_summary(c) for c in a.curve],
-        "evaluations": [json.loads(e.read_text()) for e in a.eval],
+        "commands": list(commands),
+        "curves": [_curve_summary(c) for c in curves],
+        "evaluations": [json.loads(e.read_text()) for e in evals],
         "code_commit": commit,
         "machine": f"{platform.machine()}, 1 of 2 shared CPU cores, no GPU",
-        "note": a.note,
+        "note": note,
     }
-    a.card.write_text(json.dumps(card, indent=1))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+    card.write_text(json.dumps(out, indent=1))
+    return out

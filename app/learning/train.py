@@ -1,17 +1,18 @@
-"""``lta-console train --policy lta-m``: behaviour cloning warm start and PPO (rsl_rl).
+"""``lta-console train ppo``: behaviour cloning warm start and PPO (rsl_rl); :func:`train`.
 
 ``--init bc`` (default): fit π_LM to kinematic-walker data (``--bc-data`` files, made by
-``python -m app.learning.imitation``; or the shipped policy as the start when none is given),
+``lta-console train imitate``; or the shipped policy as the start when none is given),
 then PPO-fine-tune it. ``--init scratch``: PPO from random layers (the shipped policy's
 normaliser). ``--init PATH``: start from that policy file. Writes under ``--out``:
 TensorBoard event files, rsl_rl checkpoints ``model_N.pt`` (``--resume`` continues from
 the newest), the TorchScript export ``policy.pt``, and the numpy ``policy.npz`` the
 controller loads, with ``curve.json``; ``init_policy.npz`` is the start (its normaliser is
-the run's). rsl_rl prints per-iteration progress with an ETA. ``--export RUN/model_N.pt``
-writes that checkpoint's actor as ``RUN/policy_N.npz`` (to evaluate a run part-way).
+the run's). rsl_rl prints per-iteration progress with an ETA. ``lta-console train export
+RUN/model_N.pt`` (:func:`export_checkpoint`) writes that checkpoint's actor as
+``RUN/policy_N.npz`` (to evaluate a run part-way).
 
 Scale-out: ``--device cuda`` trains on a GPU (rsl_rl on CUDA); several processes train one
-policy under ``torchrun --nproc_per_node N -m app.cli train ...`` (rsl_rl's multi-GPU mode:
+policy under ``torchrun --nproc_per_node N -m app.cli train ppo ...`` (rsl_rl's multi-GPU mode:
 parameters broadcast from rank 0 at the start, gradients all-reduced every mini-batch). On
 CUDA each rank takes ``cuda:LOCAL_RANK`` and NCCL, as rsl_rl does; on CPUs (``--device
 cpu``) the same mode runs over gloo, which is how it is smoke-tested here without a GPU
@@ -264,48 +265,3 @@ def export_checkpoint(ckpt: Path) -> tuple[Path, str]:
     pol = to_numpy_policy(net, shell, {**shell.meta, "ppo_checkpoint": {"file": ckpt.name, "iteration": it}})
     out = ckpt.parent / f"policy_{it}.npz"
     return out, pol.save(out)
-
-
-def cmd_train(args) -> int:
-    if args.policy != "lta-m":
-        print(f"lta-console train: --policy {args.policy!r}: only lta-m")
-        return 2
-    if args.export is not None:
-        try:
-            path, sha = export_checkpoint(args.export)
-        except (OSError, KeyError, RuntimeError, ValueError) as exc:
-            print(f"lta-console train --export {args.export}: {exc}")
-            return 2
-        print(json.dumps({"policy": str(path), "sha256": sha}))
-        return 0
-    for flag, share in (("--table61-share", args.table61_share), ("--rough-share", args.rough_share)):
-        if not 0.0 <= share <= 1.0:
-            print(f"lta-console train: {flag} {share}: a fraction of episodes, 0 to 1")
-            return 2
-    try:
-        reward = parse_reward(args.reward)
-        ppo_config(init_std=args.init_std, min_std=args.min_std)  # validates them
-    except ValueError as exc:
-        print(f"lta-console train: {exc}")
-        return 2
-    s = train(
-        TrainConfig(
-            out=args.out,
-            init=args.init,
-            iterations=args.iterations,
-            envs=args.envs,
-            steps_per_env=args.steps,
-            seed=args.seed,
-            resume=args.resume,
-            bc_data=tuple(args.bc_data or ()),
-            device=args.device,
-            critic_warmup=args.critic_warmup,
-            table61_share=args.table61_share,
-            rough_share=args.rough_share,
-            reward=reward,
-            init_std=args.init_std,
-            min_std=args.min_std,
-        )
-    )
-    print(json.dumps({k: v for k, v in s.items() if k in ("sha256", "wall_s", "env_steps")}, indent=1))
-    return 0

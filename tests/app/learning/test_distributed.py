@@ -1,5 +1,5 @@
 """rsl_rl's multi-process training (the scale-out path to several GPUs), smoke-tested on CPUs:
-``torchrun`` starts two ranks of ``lta-console train`` on the real LTA-M environment over
+``torchrun`` starts two ranks of ``lta-console train ppo`` on the real LTA-M environment over
 gloo; after training both ranks hold the same actor, and it differs from the start."""
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ def test_two_ranks_train_one_policy(tmp_path: Path) -> None:
     torchrun = Path(sys.executable).parent / "torchrun"
     train = [
         "train",
+        "ppo",
         "--policy",
         "lta-m",
         "--init",

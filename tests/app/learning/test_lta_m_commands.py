@@ -86,9 +86,7 @@ def test_evaluate_names_the_gait_a_run_fell_in(tmp_path) -> None:
     ],
 )
 def test_evaluate_bad_options_exit_2(argv, capsys) -> None:
-    with pytest.raises(SystemExit) as e:
-        main(argv)
-    assert e.value.code == 2
+    assert main(argv) == 2
     assert "invalid choice" in capsys.readouterr().err
 
 

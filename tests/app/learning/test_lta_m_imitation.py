@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.learning.imitation import GAIT_POOL, cycled_commands, main, sampled_commands
+from app.cli import main
+from app.learning.imitation import GAIT_POOL, cycled_commands, sampled_commands
 from lta_control.gait.gait_table import Gait
 
 
@@ -41,10 +42,17 @@ def test_sampled_schedule_keeps_to_its_gait_pool() -> None:
 
 
 def test_a_negative_arm_posture_weight_is_refused_by_name(tmp_path, capsys) -> None:
-    with pytest.raises(SystemExit) as e:
-        main(["--episodes", "1", "--out", str(tmp_path / "d.npz"), "--arm-posture", "-0.1"])
-    assert e.value.code == 2
+    argv = ["train", "imitate", "--episodes", "1", "--out", str(tmp_path / "d.npz"), "--arm-posture", "-0.1"]
+    assert main(argv) == 2
     assert "--arm-posture -0.1" in capsys.readouterr().err
+    assert not (tmp_path / "d.npz").exists()
+
+
+def test_collect_refuses_a_negative_arm_posture_weight_too(tmp_path) -> None:
+    from app.learning.imitation import ImitationConfig, collect
+
+    with pytest.raises(ValueError, match=r"--arm-posture -0\.1"):
+        collect(ImitationConfig(out=tmp_path / "d.npz", episodes=1, arm_posture=-0.1))
     assert not (tmp_path / "d.npz").exists()
 
 

@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from app.learning.train import TrainConfig, export_checkpoint, train
-from lta_control.policies.mlp_policy import MlpPolicy, random_policy
+from lta_control.policies.mlp_policy import MlpPolicy, file_sha256, random_policy
 
 
 def test_ppo_smoke_losses_finite_and_export_matches(tmp_path: Path, monkeypatch) -> None:
@@ -56,6 +56,32 @@ def test_ppo_smoke_losses_finite_and_export_matches(tmp_path: Path, monkeypatch)
     (tmp_path / "run" / "init_policy.npz").unlink()
     with pytest.raises(FileNotFoundError, match=r"init_policy\.npz"):
         export_checkpoint(last)
+
+
+def test_train_export_is_the_cli_of_export_checkpoint(tmp_path: Path, capsys) -> None:
+    """``lta-console train export RUN/model_N.pt``: the file it names and its sha256; a run
+    without its start policy is refused by name (no traceback), a missing file at parse."""
+    import json
+
+    from app.cli import main
+    from lta_control.training.torch_policy import make_mlp
+
+    shell = random_policy(93, 15, seed=6)
+    run = tmp_path / "run"
+    run.mkdir()
+    shell.save(run / "init_policy.npz")
+    net = make_mlp(shell.obs_dim, shell.act_dim)
+    torch.save({"actor_state_dict": {f"mlp.{k}": v for k, v in net.state_dict().items()}, "iter": 7},
+               run / "model_7.pt")  # fmt: skip
+    assert main(["train", "export", str(run / "model_7.pt")]) == 0
+    said = json.loads(capsys.readouterr().out)
+    assert said == {"policy": str(run / "policy_7.npz"), "sha256": file_sha256(run / "policy_7.npz")}
+    (run / "init_policy.npz").unlink()
+    assert main(["train", "export", str(run / "model_7.pt")]) == 2
+    err = capsys.readouterr().err
+    assert "init_policy.npz" in err and "Traceback" not in err
+    assert main(["train", "export", str(run / "model_8.pt")]) == 2
+    assert "RUN/model_N.pt" in capsys.readouterr().err
 
 
 def test_critic_warmup_leaves_the_actor_as_loaded(tmp_path: Path) -> None:
@@ -109,16 +135,21 @@ def test_critic_warmup_leaves_the_actor_as_loaded(tmp_path: Path) -> None:
 def test_a_bad_reward_flag_is_refused_by_name(item: str, says: str, capsys) -> None:
     from app.cli import main
 
-    assert main(["train", "--reward", item, "--out", "unused"]) == 2
-    out = capsys.readouterr().out
-    assert says in out and item.split("=")[0] in out, out
+    assert main(["train", "ppo", "--reward", item, "--out", "unused"]) == 2
+    err = capsys.readouterr().err
+    assert says in err and f"--reward {item!r}" in err, err
 
 
 @pytest.mark.parametrize(
-    "argv", [["--min-std", "0"], ["--init-std", "0.1", "--min-std", "0.2"], ["--init-std", "3"]]
+    "argv, says",
+    [
+        (["--min-std", "0"], "--min-std 0: an action std"),
+        (["--init-std", "0.1", "--min-std", "0.2"], "min_std <= init_std"),
+        (["--init-std", "3"], "--init-std 3: an action std"),
+    ],
 )
-def test_a_bad_policy_std_is_refused(argv: list[str], capsys) -> None:
+def test_a_bad_policy_std_is_refused(argv: list[str], says: str, capsys) -> None:
     from app.cli import main
 
-    assert main(["train", *argv, "--out", "unused"]) == 2
-    assert "min_std <= init_std" in capsys.readouterr().out
+    assert main(["train", "ppo", *argv, "--out", "unused"]) == 2
+    assert says in capsys.readouterr().err
