@@ -92,16 +92,18 @@ def cli_problems(line: str, root: argparse.ArgumentParser) -> list[str]:
     bad = []
     for path, rest in cli_paths(line):
         parser = root
+        named: list[str] = []
         for i, word in enumerate(path):
             subs = _subparsers(parser)
             if word in subs:
                 parser = subs[word]
+                named.append(word)
             elif i == 0 or subs:
                 bad.append(f"no verb {' '.join(path[: i + 1])!r}")
                 break
         else:
             opts = _options(parser)
-            bad += [f"{' '.join(path)}: no flag {f}" for f in _FLAG.findall(rest) if f not in opts]
+            bad += [f"{' '.join(named)}: no flag {f}" for f in _FLAG.findall(rest) if f not in opts]
     return bad
 
 
@@ -132,8 +134,21 @@ def test_every_documented_lta_console_command_names_real_verbs_and_flags():
     assert bad == []
 
 
+def _parser_path(path: list[str], root: argparse.ArgumentParser) -> tuple[str, ...]:
+    """The words of ``path`` that name (sub)commands: a positional argument is dropped."""
+    out, parser = [], root
+    for word in path:
+        subs = _subparsers(parser)
+        if word not in subs:
+            break
+        out.append(word)
+        parser = subs[word]
+    return tuple(out)
+
+
 def test_every_documented_verb_answers_help():
-    paths = {tuple(p) for _, line in _cli_lines() for p, _ in cli_paths(line)}
+    root = cli.build_parser()
+    paths = {_parser_path(p, root) for _, line in _cli_lines() for p, _ in cli_paths(line)}
     assert len(paths) >= 12
     for path in sorted(paths):
         code, text = _run_cli([*path, "--help"])
