@@ -184,7 +184,7 @@ def test_app_root_holds_only_the_cli():
 
 
 def test_no_module_is_over_the_size_limit():
-    roots = (*PACKAGES, "tests", "bench", "scripts")
+    roots = (*PACKAGES, "tests", "bench", "scripts", "recordings")
     long = {
         str(f.relative_to(REPO)): n
         for r in roots
