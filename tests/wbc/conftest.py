@@ -1,7 +1,7 @@
 """Fixtures of the WBC tests: b1_z1, a fresh IK model of it and its frames for every test.
 
 A test module that defines its own overrides these: ``test_wbc_constraints.py`` (one model per
-module, for its long solve loops) and ``test_loco_manipulation.py`` (the same three).
+module, for its long solve loops).
 """
 
 from __future__ import annotations

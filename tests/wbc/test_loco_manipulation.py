@@ -16,24 +16,8 @@ from lta_control.wbc.constraints import CollisionConstraint
 from lta_control.wbc.kinematics import KinematicModel
 from lta_control.wbc.loco_manipulation import LocoManipulationWbc, LocoWbcConfig
 from lta_control.wbc.tasks import CartesianLogTask, JointTrackingTask
-from robots import registry
 
 H = 1e-6
-
-
-@pytest.fixture(scope="module")
-def desc():
-    return registry.get("b1_z1")
-
-
-@pytest.fixture
-def kin(desc) -> KinematicModel:
-    return KinematicModel(desc.urdf_xml)
-
-
-@pytest.fixture
-def frames(desc, kin) -> RobotFrames:
-    return RobotFrames(desc, kin)
 
 
 def _random_q(frames: RobotFrames, rng) -> np.ndarray:
