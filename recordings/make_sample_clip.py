@@ -231,8 +231,13 @@ def _arm_ik(side: str, lean: np.ndarray, p_target: np.ndarray, R_target: np.ndar
 
 
 # ---------------------------------------------------------------- the clip
-def build_sample_clip() -> SampleClip:
-    """Compute the whole motion (deterministic, no I/O)."""
+def build_sample_clip(
+    segments: tuple[Segment, ...] = SEGMENTS, right_jitter_m: np.ndarray | None = None
+) -> SampleClip:
+    """Compute the whole motion (deterministic, no I/O): the sample clip's timeline, or
+    ``segments`` (an operator session, ``recordings/operator_sessions.py``) with
+    ``right_jitter_m`` (F, 3) added to the right hand's hip-frame position (tremor, m)."""
+    SEGMENTS = segments
     total = sum(s.duration_s for s in SEGMENTS)
     n = round(total * FPS) + 1
     t = np.arange(n) / FPS
@@ -252,6 +257,8 @@ def build_sample_clip() -> SampleClip:
         last = _segment_offsets(seg, np.array([seg.duration_s]))[0]
         p0 = p0 + last[:3]
         R0 = Rotation.from_euler("ZYX", last[[5, 4, 3]]).as_matrix() @ R0
+    if right_jitter_m is not None:
+        p_right = p_right + right_jitter_m
     p_left = np.repeat(np.array([LEFT_HAND_M]), n, axis=0)
     R_left = np.repeat(_rot("x", -LEFT_HAND_ROLL_RAD) @ _rot("z", -np.pi / 2), n, axis=0)
 
@@ -316,9 +323,14 @@ def build_sample_clip() -> SampleClip:
     )
 
 
-def write_sample_clip(path: str | Path = DEFAULT_OUT) -> tuple[SampleClip, int]:
-    """Build the clip and write it to ``path``; returns the clip and the file size in bytes."""
-    clip = build_sample_clip()
+def write_sample_clip(
+    path: str | Path = DEFAULT_OUT,
+    segments: tuple[Segment, ...] = SEGMENTS,
+    right_jitter_m: np.ndarray | None = None,
+) -> tuple[SampleClip, int]:
+    """Build the clip (see :func:`build_sample_clip`) and write it to ``path``; returns the
+    clip and the file size in bytes."""
+    clip = build_sample_clip(segments, right_jitter_m)
     size = write_bvh(
         path,
         frame_time=1.0 / FPS,

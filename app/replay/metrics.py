@@ -310,8 +310,8 @@ class ReplayMetrics:
                 d = math.sqrt(float(e @ e)) * 1e3
                 self.halted_ee_drift_max = max(self.halted_ee_drift_max, d)
                 self.halted_ee_by_strategy[name] = max(self.halted_ee_by_strategy.get(name, 0.0), d)
-        else:
-            self._ee_latch = None
+        # Not re-latched while the strategy lasts: a halt that is re-planned (TS2b's steps
+        # begin and end) is measured against where the EE was first held, in the world.
 
     def summary(self) -> dict:
         tick = _stats(self.tick_us)

@@ -31,6 +31,7 @@ from app.loop.runner import ControlLoop, TickRecord
 from app.operator.calibration import CalibrationError, apply_thresholds, check_skeleton, load_calibration
 from app.replay.metrics import TickInfo
 from app.replay.metrics_worker import InlineMetrics, MetricsProcess, MetricsSetup
+from app.replay.strategy_outcomes import give_up_summary, latency_summary
 from app.sinks.rerun_target import RerunTarget
 from lta_control.errors import LtaError
 from lta_control.teleop.config import TeleopConfig
@@ -239,6 +240,8 @@ def run_replay(
         **summary,
         "strategies": _strategies(ctl.transitions, n_ticks * dt),
         "auto_steps": ctl.auto_steps,
+        "give_ups": give_up_summary(ctl.give_ups),
+        "ts0_latency_s": latency_summary(ctl.ts0_latencies),
         "qp_failures": ctl.qp_failures,
         "last_qp_error": ctl.last_error,
         "realtime_factor": (n_ticks * dt) / wall if wall > 0 else None,

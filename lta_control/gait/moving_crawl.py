@@ -108,6 +108,12 @@ class MovingCrawl:
         """True between legs (all four feet down, about to shift): a safe place to stop."""
         return self.phase == "shift" and self.t_phase == 0.0
 
+    @property
+    def feet_down(self) -> bool:
+        """All four feet on the ground (a CoM shift, not a swing): a safe place to abandon
+        the crawl at once, e.g. when the operator asks for TS0."""
+        return self.phase == "shift"
+
     def command(self, v_cmd_xy: np.ndarray, yaw_rate: float) -> tuple[np.ndarray, float]:
         """The command the crawl can follow (body frame, m/s, rad/s): -v_x capped at
         max_backward_speed, |v_y| at max_lateral_speed, then |v| at max_speed, ω_z at

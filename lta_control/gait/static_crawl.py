@@ -121,6 +121,12 @@ class StaticCrawl:
         """True between legs (all four feet down, about to shift): a safe place to stop."""
         return self.phase == "shift" and self.t_phase == 0.0
 
+    @property
+    def feet_down(self) -> bool:
+        """All four feet on the ground (a CoM shift, not a swing): a safe place to abandon
+        the crawl at once, e.g. when the operator asks for TS0."""
+        return self.phase == "shift"
+
     def step(
         self,
         dt: float,

@@ -59,7 +59,14 @@ class TeleopConfig:
     ts3_shift_s: float = 1.5
     ts3_lift_s: float = 0.6
     ts3_lower_s: float = 0.6
-    ts3_recenter_s: float = 0.6
+    ts3_shift_speed: float = 0.05  # m/s: longer shifts take distance / speed instead of ts3_shift_s
+    # Give up the CoM shift (the robot holds on four feet, the reason reported) if the CoM
+    # is not deep enough in the triangle or the body not settled this long after the shift, s.
+    ts3_settle_timeout_s: float = 1.5
+    # Weight of the base height/roll/pitch task that levels the base during the shift
+    # (toward the nominal height above the feet); TS1/TS2 leave it lowered and tilted.
+    ts3_w_base_level: float = 0.05
+    ts3_w_com: float = 0.3  # TS3's CoM-shift weight
     ts3_max_offset: float = 0.12  # |foot displacement| cap from its lifted anchor, m
     ts3_triangle_margin: float = 0.06  # CoM must be this far inside before lift-off, m
     # Lift a foot only once the measured body has settled: the thesis' PD damping
@@ -89,6 +96,7 @@ class TeleopConfig:
     # TS5: home
     home_gain: float = 2.0  # 1/s
     w_home: float = 1.0
+    w_home_base: float = 10.0  # base height/roll/pitch toward level at the nominal height
     # input
     debounce_s: float = 0.25
     # No operator frame for this long: TS0 (a stopped stream holds the robot within 100 ms).

@@ -106,6 +106,9 @@ class TeleopController(RobotReadouts):
         self._nominal = {
             k: (Rz.T @ (self.kin.placement(self.frames.feet[k]).translation - pb))[:2] for k in FOOT_ORDER
         }
+        self._nominal_height = float(
+            pb[2] - np.mean([self.kin.placement(self.frames.feet[k]).translation[2] for k in FOOT_ORDER])
+        )
         self.kin.update(self.q)
         self.joint_task = JointTask(
             self.kin, self.config.w_joint, self.config.w_mnp, self.manipulability if self.wbc else None
@@ -122,6 +125,11 @@ class TeleopController(RobotReadouts):
         self.qp_failures = 0
         self.last_error: str | None = None
         self.transitions: list[tuple[str, float]] = [(StrategyId.TS0, 0.0)]
+        #: (t, strategy, reason) of each give-up (a strategy that stopped trying, the robot holding)
+        self.give_ups: list[tuple[float, str, str]] = []
+        #: seconds from each selection of TS0 (the operator's, or a lost stream's) to the robot's TS0
+        self.ts0_latencies: list[float] = []
+        self._ts0_asked: float | None = None
         self.qp_solve_us = 0.0  # task/constraint assembly + daqp, last tick
         self.kin_update_us = 0.0  # pinocchio kinematics + Jacobians, last tick
         self.tick_us = 0.0
@@ -291,6 +299,8 @@ class TeleopController(RobotReadouts):
             strategy=self.strategy.name,
             phase=str(getattr(self.strategy, "phase", "")),
             finishing=self.strategy.finishing,
+            waiting=self.strategy.waiting,
+            gave_up=self.strategy.gave_up,
             left_code=getattr(sel, "left_code", None),
             right_code=getattr(sel, "right_code", None),
             ee_target=None if ee is None else ee[0],
@@ -347,8 +357,12 @@ class TeleopController(RobotReadouts):
         self.joint_task.dq_prev = self.dq
 
     def _switch(self, sel: Selection, hand: HandPose | None) -> None:
+        if sel.strategy != StrategyId.TS0:
+            self._ts0_asked = None
+        elif self._ts0_asked is None and self.strategy.name is not StrategyId.TS0:
+            self._ts0_asked = self.t
         if sel.strategy == self.strategy.name and not self.strategy.finishing:
-            self._apply(self.strategy.update(hand))
+            self._update(hand)
             return
         if self.strategy.busy:
             self._apply(self.strategy.finish())
@@ -356,6 +370,9 @@ class TeleopController(RobotReadouts):
         new = self._make(sel.strategy)
         self.strategy = new
         self.transitions.append((sel.strategy, self.t))
+        if new.name is StrategyId.TS0 and self._ts0_asked is not None:
+            self.ts0_latencies.append(self.t - self._ts0_asked)
+            self._ts0_asked = None
         self._before_enter(new)
         problem = new.enter(hand)
         if problem is not None:
@@ -366,6 +383,14 @@ class TeleopController(RobotReadouts):
         # does) and the first solve runs on the next one, so the switch tick stays inside
         # the 2 ms deadline. A 2 ms pause at a switch that the 0.25 s debounce precedes.
         self._hold_tick = True
+
+    def _update(self, hand: HandPose | None) -> None:
+        """The running strategy's tick; a give-up it reports is logged once."""
+        s = self.strategy
+        tried = s.gave_up is None
+        self._apply(s.update(hand))
+        if tried and s.gave_up is not None:
+            self.give_ups.append((self.t, str(s.name), s.gave_up))
 
     # -- hooks (the direct baseline overrides them) ----------------------------------------
     def _make(self, name: StrategyId | str) -> Strategy:

@@ -1,7 +1,8 @@
 """The IK problem of a static crawl (TS4's gait, TS2b's automatic steps, ``walk --gait crawl``).
 
-Base height and attitude held, the EE welded to the base (a halt relative to it), a CoM
-task following the crawl's CoM shifts, and a swing-foot task while a leg is in the air.
+Base height and attitude held, the EE welded to the base (a halt relative to it; TS2b's
+automatic steps: halted in the world instead, as TS2b promises), a CoM task following the
+crawl's CoM shifts, and a swing-foot task while a leg is in the air.
 It is a :class:`~lta_control.teleop.problem.Problem` on entry and a
 :class:`~lta_control.teleop.problem.StrategyUpdate` (stance, swing task) each tick; the
 controller applies them. Frames: world, metres.
@@ -16,7 +17,7 @@ import numpy as np
 from lta_control.gait.moving_crawl import MovingCrawl, MovingCrawlReference
 from lta_control.gait.static_crawl import StaticCrawl
 from lta_control.teleop.problem import Problem, StrategyUpdate
-from lta_control.teleop.strategy_base import POS, ee_hold_task
+from lta_control.teleop.strategy_base import ALL, POS, ee_hold_task
 from lta_control.teleop.strategy_context import StrategyContext
 from lta_control.wbc.constraints import HaltConstraint
 from lta_control.wbc.tasks import ComTask, FrameTask
@@ -26,7 +27,10 @@ from robots.description import FOOT_ORDER
 class CrawlProblem:
     """Built on entry into a crawl (its IK problem is :attr:`problem`); ``tick`` each controller tick."""
 
-    def __init__(self, ctl: StrategyContext, crawl: StaticCrawl | MovingCrawl) -> None:
+    def __init__(
+        self, ctl: StrategyContext, crawl: StaticCrawl | MovingCrawl, ee_in_world: bool = False
+    ) -> None:
+        """``ee_in_world``: halt the EE pose in the world (TS2b) instead of welding it to the base."""
         self.ctl = c = ctl
         cfg = c.config
         self.base_task = FrameTask(
@@ -36,7 +40,14 @@ class CrawlProblem:
             cfg.base_gain,
             name="base",
         )
-        weld = HaltConstraint(c.kin, c.desc.ee_frame, POS, relative_to=c.desc.base_frame, name="halt:ee@base")
+        if ee_in_world:
+            weld = HaltConstraint(c.kin, c.desc.ee_frame, ALL, name="halt:ee")
+            ee_tasks: tuple[FrameTask, ...] = ()
+        else:
+            weld = HaltConstraint(
+                c.kin, c.desc.ee_frame, POS, relative_to=c.desc.base_frame, name="halt:ee@base"
+            )
+            ee_tasks = (ee_hold_task(c, cfg.w_ee_hold, np.array([0, 0, 0, 1, 1, 1.0])),)
         # A moving crawl has its own CoM gain: its reference moves all the time (velocity
         # feed-forward), and TeleopConfig.com_gain (10 1/s) on a body lagging ~0.2 s behind
         # made it rock and fall.
@@ -44,12 +55,9 @@ class CrawlProblem:
         self.com_task = ComTask(c.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), gain)
         self.problem = Problem(
             stance=FOOT_ORDER,
-            tasks=(
-                self.base_task,
-                ee_hold_task(c, cfg.w_ee_hold, np.array([0, 0, 0, 1, 1, 1.0])),
-                self.com_task,
-            ),
+            tasks=(self.base_task, *ee_tasks, self.com_task),
             constraints=(weld,),
+            ee_halt=weld if ee_in_world else None,
             foot_orientation=False,
             base_feedback=crawl.config.base_feedback if isinstance(crawl, MovingCrawl) else None,
         )

@@ -33,6 +33,7 @@ class RobotReadouts:
     measured_feet: dict[str, np.ndarray] | None  # foot name -> (3,) by FK of the measured robot
     measured_com: np.ndarray | None  # (3,) by FK of the measured robot
     _nominal: dict[str, np.ndarray]  # foot name -> (2,) offset from the base, base-yaw frame, home pose
+    _nominal_height: float  # base height above the mean foot height at the home pose, m
 
     def foot_positions(self) -> dict[str, np.ndarray]:
         return {k: self.kin.placement(self.frames.feet[k]).translation.copy() for k in FOOT_ORDER}
@@ -40,6 +41,22 @@ class RobotReadouts:
     def nominal_offsets(self) -> dict[str, np.ndarray]:
         """Foot (x, y) offsets from the base in the base-yaw frame at the home pose, m."""
         return {k: v.copy() for k, v in self._nominal.items()}
+
+    def nominal_height(self) -> float:
+        """Base-frame height above the mean height of the four foot frames at the home pose, m."""
+        return self._nominal_height
+
+    def level_pose(self, height_above_feet: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The base pose "home in attitude" from where the robot stands now (world): the
+        base's x, y and heading kept, roll and pitch zero, its height ``height_above_feet``
+        (default :meth:`nominal_height`) above the mean height of the IK model's feet."""
+        M = self.kin.placement(self.frames.base)
+        h = self._nominal_height if height_above_feet is None else height_above_feet
+        z_feet = float(np.mean([self.kin.placement(self.frames.feet[k]).translation[2] for k in FOOT_ORDER]))
+        p = np.array([M.translation[0], M.translation[1], z_feet + h])
+        yaw = self.base_yaw()
+        c, s = math.cos(yaw), math.sin(yaw)
+        return p, np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
     def base_yaw(self) -> float:
         R = self.kin.placement(self.frames.base).rotation

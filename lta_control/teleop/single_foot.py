@@ -2,6 +2,13 @@
 
 The strategy is an explicit state machine over :class:`Phase`; :data:`TRANSITIONS` is
 its whole transition table, and an illegal transition raises.
+
+It starts from whatever posture the last strategy left (TS2a lowers and tilts the base
+within its ranges): during the shift the base is brought level and to its nominal height
+above the feet, so the legs shift the CoM from the posture the shift was tuned on. A shift
+that does not reach its depth, or a body that does not settle, within
+``TeleopConfig.ts3_settle_timeout_s`` after the shift's profile gives up: the robot holds on four feet and the
+strategy names why (:attr:`Strategy.gave_up`).
 """
 
 from __future__ import annotations
@@ -9,6 +16,7 @@ from __future__ import annotations
 from enum import StrEnum
 
 import numpy as np
+import pinocchio as pin
 
 from lta_control.errors import LtaError
 from lta_control.teleop.mapping import RelativePoseMap
@@ -21,20 +29,20 @@ from lta_control.wbc.tasks import ComTask, FrameTask
 
 
 class Phase(StrEnum):
-    SHIFT = "shift"  # CoM into the support triangle of the other three feet
+    SHIFT = "shift"  # CoM into the support triangle of the other three feet; base levelled
     LIFT = "lift"  # the foot rises by foot_clearance
     TELEOP = "teleop"  # the foot follows the hand
     LOWER = "lower"  # the foot goes back down (and probes for the ground)
-    RECENTER = "recenter"  # CoM back to the four-foot centroid
+    GAVE_UP = "gave_up"  # the shift did not get there in time: holding on four feet
     DONE = "done"
 
 
 TRANSITIONS: dict[Phase, frozenset[Phase]] = {
-    Phase.SHIFT: frozenset({Phase.LIFT, Phase.DONE}),
-    Phase.LIFT: frozenset({Phase.TELEOP}),
+    Phase.SHIFT: frozenset({Phase.LIFT, Phase.GAVE_UP, Phase.DONE}),
+    Phase.LIFT: frozenset({Phase.TELEOP, Phase.LOWER}),
     Phase.TELEOP: frozenset({Phase.LOWER}),
-    Phase.LOWER: frozenset({Phase.RECENTER}),
-    Phase.RECENTER: frozenset({Phase.DONE}),
+    Phase.LOWER: frozenset({Phase.DONE}),
+    Phase.GAVE_UP: frozenset({Phase.DONE}),
     Phase.DONE: frozenset(),
 }
 
@@ -42,11 +50,15 @@ TRANSITIONS: dict[Phase, frozenset[Phase]] = {
 class Foot(Strategy):
     """TS3a-d: one foot follows the hand; CoM shifted into the new support triangle first.
 
-    Phases (:class:`Phase`, transitions in :data:`TRANSITIONS`): shift (CoM task to the
-    triangle centroid, 4 feet down) -> lift (foot up by ``foot_clearance``) -> teleop
-    (foot = lifted anchor + μ Δhand) -> on exit: lower (foot straight down to the ground
-    height it left) -> recenter (CoM back to the 4-foot centroid) -> done. Leaving
-    during the shift goes straight to done (no foot was lifted).
+    Phases (:class:`Phase`, transitions in :data:`TRANSITIONS`): shift (CoM task into
+    the triangle, base to level at its nominal height, 4 feet down) -> lift (foot up by
+    ``foot_clearance``) -> teleop (foot = lifted anchor + μ Δhand) -> on exit: lower (foot
+    straight down to the ground height it left, probing below it) -> done. Leaving during
+    the shift goes straight to done (no foot was lifted); leaving during the lift lowers
+    the foot from where it is. Only a foot off the ground makes the strategy busy, so
+    a switch (TS0 above all) waits at most ``ts3_lower_s`` + probe_depth / probe_speed
+    (0.6 + 0.4 s by default). There is no CoM recentering: four feet down already hold
+    the CoM inside their polygon, and TS5 brings the body home.
     """
 
     def enter(self, hand: HandPose | None) -> Problem:
@@ -58,16 +70,33 @@ class Foot(Strategy):
         self.t_phase = 0.0
         self.ground_z = c.kin.placement(c.frames.feet[self.foot]).translation[2]
         halt = HaltConstraint(c.kin, c.desc.ee_frame, ALL, name="halt:ee")
-        hold = base_hold_task(c, cfg.w_base_hold, np.array([0, 0, 1, 1, 1, 1], dtype=bool))
-        self.com_task = ComTask(c.kin, np.array([cfg.w_com, cfg.w_com, 0.0]), cfg.com_gain)
+        hold = base_hold_task(c, cfg.ts3_w_base_level, np.array([0, 0, 1, 1, 1, 1], dtype=bool))
+        self.base_hold = hold
+        M = c.kin.placement(c.frames.base)
+        self.base_from = (M.translation.copy(), M.rotation.copy())
+        self.base_to = c.level_pose()
+        self.com_task = ComTask(c.kin, np.array([cfg.ts3_w_com, cfg.ts3_w_com, 0.0]), cfg.com_gain)
         self.com_from = c.kin.com[:2].copy()
         self.tri = c.support_points(self.others)
         # Goal in the IK CoM's terms, depth measured on the real support triangle.
         offset = c.kin.com[:2] - c.com_xy()
         self.com_goal = shift_target(c.com_xy(), self.tri, cfg.ts3_triangle_margin) + offset
+        # Far shifts (from the far side of the last triangle: 15-17 cm diagonally) go slower:
+        # at 1.5 s the body overshot by 6 cm and the halted EE lagged 34 mm behind it.
+        self.shift_s = max(
+            cfg.ts3_shift_s, float(np.linalg.norm(self.com_goal - self.com_from)) / cfg.ts3_shift_speed
+        )
         self.hand0 = hand
         self.map = RelativePoseMap(cfg.mu_position, cfg.mu_rotation)
-        return Problem(stance=c.all_feet, tasks=(hold, self.com_task), constraints=(halt,), ee_halt=halt)
+        # No stance-shank orientation holds (as in the crawl): against them the CoM shift from
+        # the far side of the last triangle stalled 24-27 mm inside (sample clip, TS3b/TS3d).
+        return Problem(
+            stance=c.all_feet,
+            tasks=(hold, self.com_task),
+            constraints=(halt,),
+            ee_halt=halt,
+            foot_orientation=False,
+        )
 
     def _go(self, phase: Phase) -> None:
         """Enter ``phase`` (its clock from 0); only the transitions of the table."""
@@ -77,7 +106,8 @@ class Foot(Strategy):
 
     @property
     def busy(self) -> bool:
-        return self.phase not in (Phase.SHIFT, Phase.DONE)
+        """A foot is off the ground (or on its way back down)."""
+        return self.phase in (Phase.LIFT, Phase.TELEOP, Phase.LOWER)
 
     def _smooth(self, duration: float) -> float:
         s = min(self.t_phase / duration, 1.0)
@@ -88,21 +118,42 @@ class Foot(Strategy):
         cfg = c.config
         self.t_phase += cfg.dt
         if self.phase is Phase.SHIFT:
-            s = self._smooth(cfg.ts3_shift_s)
+            s = self._smooth(self.shift_s)
             self.com_task.target[:2] = (1 - s) * self.com_from + s * self.com_goal
+            self._level_base(s)
             self.tri = c.support_points(self.others)
-            inside = signed_margin(c.com_xy(), self.tri) > cfg.ts3_triangle_margin - 0.01
+            depth = signed_margin(c.com_xy(), self.tri)
+            need = cfg.ts3_triangle_margin - 0.01
+            settled = c.body_settled()
             if self.finishing:
                 self._go(Phase.DONE)
             elif not c.wbc or (
-                s >= 1.0 and inside and c.body_settled()
+                s >= 1.0 and depth > need and settled
             ):  # the baseline has no CoM shift: the foot lifts at once (Fig. 3.5)
+                self.waiting = ""
                 return self._lift(hand)
+            elif s >= 1.0:
+                self.waiting = self._shift_wait(depth, need, settled)
+                if self.t_phase >= self.shift_s + cfg.ts3_settle_timeout_s:
+                    self.gave_up = f"{self.waiting} after {self.t_phase:.1f} s"
+                    self.waiting = ""
+                    self._go(Phase.GAVE_UP)
+                    # hold here: the CoM and base targets stop where the IK body is now
+                    self.com_task.target[:2] = c.kin.com[:2]
+                    M = c.kin.placement(c.frames.base)
+                    self.base_hold.set_target(M.translation.copy(), M.rotation.copy())
+            else:
+                self.waiting = "CoM shifting"
+        elif self.phase is Phase.GAVE_UP:
+            if self.finishing:
+                self._go(Phase.DONE)
         elif self.phase is Phase.LIFT:
             s = self._smooth(cfg.ts3_lift_s)
             p = self.p_ground + np.array([0.0, 0.0, cfg.foot_clearance * s])
             self.foot_task.set_target(p, np.eye(3))
-            if s >= 1.0:
+            if self.finishing:  # the operator left mid-lift: straight back down from here
+                self._lower()
+            elif s >= 1.0:
                 self._go(Phase.TELEOP)
                 if hand is not None:
                     self.map.anchor(hand, p, np.eye(3), c.kin.placement(c.frames.base).rotation)
@@ -131,13 +182,25 @@ class Foot(Strategy):
             else:
                 self.foot_task.set_target(p, np.eye(3))
                 if s >= 1.0:
-                    return self._recenter()
-        elif self.phase is Phase.RECENTER:
-            s = self._smooth(cfg.ts3_recenter_s)
-            self.com_task.target[:2] = (1 - s) * self.com_from + s * self.com_goal
-            if s >= 1.0:
-                self._go(Phase.DONE)
+                    return self._down()
         return NO_UPDATE
+
+    def _level_base(self, s: float) -> None:
+        """Base height and roll/pitch from where the shift began toward level at the nominal
+        height, by the shift's profile s (0..1); x, y and heading are left to the CoM task."""
+        (p0, R0), (p1, R1) = self.base_from, self.base_to
+        p = p0.copy()
+        p[2] = (1 - s) * p0[2] + s * p1[2]
+        # rotation from R0 toward R1 by s about the axis of R0ᵀR1 (pinocchio's log/exp)
+        self.base_hold.set_target(p, R0 @ pin.exp3(s * pin.log3(R0.T @ R1)))
+
+    def _shift_wait(self, depth: float, need: float, settled: bool) -> str:
+        """What the lift-off waits on, in the operator's words."""
+        if depth <= need:
+            return f"CoM {max(depth, 0.0) * 1e3:.0f} of {need * 1e3:.0f} mm inside the triangle"
+        m = self.ctl.measured
+        speed = 0.0 if m is None else float(np.hypot(m.base_lin_vel[0], m.base_lin_vel[1]))
+        return f"body settling: {speed:.2f} of {self.ctl.config.settle_speed:.2f} m/s"
 
     def finish(self) -> StrategyUpdate:
         self.finishing = True
@@ -165,10 +228,7 @@ class Foot(Strategy):
         self.probe = 0.0
         self.p_from = self.ctl.kin.placement(self.ctl.frames.feet[self.foot]).translation.copy()
 
-    def _recenter(self) -> StrategyUpdate:
-        c = self.ctl
-        self._go(Phase.RECENTER)
-        self.com_from = c.kin.com[:2].copy()
-        feet = c.foot_positions()
-        self.com_goal = np.array([feet[k][:2] for k in c.all_feet]).mean(axis=0)
-        return StrategyUpdate(stance=c.all_feet, remove=(self.foot_task,))
+    def _down(self) -> StrategyUpdate:
+        """The foot is down: four-foot stance, the foot task gone."""
+        self._go(Phase.DONE)
+        return StrategyUpdate(stance=self.ctl.all_feet, remove=(self.foot_task,))

@@ -40,6 +40,9 @@ from lta_control.types import BaseState, HandPose
 from lta_control.wbc.constraints import HaltConstraint
 from lta_control.wbc.tasks import ComTask, FrameTask, PostureTask, Task
 
+#: TS2 says why its base is short of the hand's target beyond this distance (m) and time (s)
+BASE_SHORT_M, BASE_SHORT_S = 0.015, 0.5
+
 
 class Hold(Strategy):
     """TS0: no reference sent; the IK state (and so the PD set-point) is frozen."""
@@ -130,10 +133,35 @@ class Base(Strategy):
             return NO_UPDATE
         p, R = self.map.target(self.hand)
         self.base_task.set_target(p, R)
+        self._say_why_short(p)
         if self.com_task is not None:
             self.com_task.target = self.com0 + np.array([p[0] - self.base_p0[0], p[1] - self.base_p0[1], 0.0])
             return self._watch_residual()
         return NO_UPDATE
+
+    def _say_why_short(self, p: np.ndarray) -> None:
+        """Name what holds the base back once it has been over ``BASE_SHORT_M`` from its
+        target for ``BASE_SHORT_S`` (the operator sees the base not following, and why)."""
+        c = self.ctl
+        err = float(np.linalg.norm(p - c.kin.placement(c.frames.base).translation))
+        if err < BASE_SHORT_M:
+            self._short_since, self.waiting = None, ""
+            return
+        if getattr(self, "_short_since", None) is None:
+            self._short_since = c.t
+        if c.t - self._short_since < BASE_SHORT_S:
+            return
+        f = c.frames
+        q = f.joints_of(c.q)
+        arm = f.arm_iv - 6
+        margin = np.minimum(q[arm] - f.lower[arm], f.upper[arm] - q[arm]) if arm.size else np.ones(1)
+        if float(np.min(margin)) < 0.02:
+            why = "an arm joint is at its limit"
+        elif float(np.min(np.minimum(q - f.lower, f.upper - q))) < 0.02:
+            why = "a leg joint is at its limit"
+        else:
+            why = "the halted EE and the feet allow no more"
+        self.waiting = f"base {err * 1e3:.0f} mm short of the hand's target: {why}"
 
     def _watch_residual(self) -> StrategyUpdate:
         """Eq 3.13: D = J_CoM q̇ - ẋ_CoM from the previous solve; sustained breach -> step."""
@@ -169,12 +197,17 @@ class Base(Strategy):
         R = yaw_rotation(c.kin.placement(c.frames.base).rotation)[:2, :2]
         self.step_v = R.T @ (direction_world / n) * (cfg.auto_step_length / cfg.crawl.cycle_s)
         self.stepping = crawl
-        self.steps = CrawlProblem(c, crawl)
+        self.steps = CrawlProblem(c, crawl, ee_in_world=True)
         return StrategyUpdate(problem=self.steps.problem, auto_step=True)
 
     def _update_stepping(self) -> StrategyUpdate:
         c = self.ctl
         assert self.stepping is not None and self.steps is not None
+        if self.finishing and self.stepping.feet_down:
+            # The operator asked for another strategy (TS0 above all): no new leg starts;
+            # a foot in the air has just been set down (this waits at most one swing).
+            self.stepping = self.steps = None
+            return StrategyUpdate(problem=self._track_problem())
         u = self.steps.tick(self.stepping, self.step_v, 0.0)
         if self.stepping.legs_done >= 4 and self.stepping.at_leg_boundary():
             self.stepping = self.steps = None
@@ -231,14 +264,16 @@ class Crawl(Strategy):
 
     @property
     def busy(self) -> bool:
-        return not self.crawl.at_leg_boundary()
+        """A foot is in the air: leaving waits for it to land (at most one swing), not for
+        the leg's CoM shift, which four feet on the ground can abandon at once."""
+        return not self.crawl.feet_down
 
     def update(self, hand: HandPose | None) -> StrategyUpdate:
         c = self.ctl
         if hand is not None:
             self.hand = hand
         if self.finishing:
-            if self.crawl.at_leg_boundary():
+            if self.crawl.feet_down:
                 return NO_UPDATE
             v, wz = self.v_body, self.yaw_rate  # finish the step at the speed it started with
         else:
@@ -327,13 +362,31 @@ class GaitWalk(Strategy):
 
 
 class Home(Strategy):
-    """TS5: every joint back to its home position (feet stay, CoM kept in the polygon)."""
+    """TS5: every joint back to its home position and the base home in attitude (feet
+    stay, CoM kept in the polygon).
+
+    The base goes level at its nominal height above the feet, heading kept
+    (:meth:`~lta_control.teleop.robot_readouts.RobotReadouts.level_pose`), with a weight
+    ``w_home_base`` above the posture's: where earlier steps left the feet off their
+    nominal places, home joints and a level base cannot both hold, and the attitude wins
+    (the joints come as close to home as the feet allow).
+    """
 
     def enter(self, hand: HandPose | None) -> Problem:
         c = self.ctl
         cfg = c.config
+        base = FrameTask(
+            c.kin,
+            c.desc.base_frame,
+            cfg.w_home_base * np.array([0, 0, 1, 1, 1, 0.0]),
+            cfg.home_gain,
+            name="base",
+        )
+        base.set_target(*c.level_pose())
         return Problem(
-            stance=c.all_feet, limb=(PostureTask(c.kin, c.frames.home_q(), cfg.w_home, cfg.home_gain),)
+            stance=c.all_feet,
+            tasks=(base,),
+            limb=(PostureTask(c.kin, c.frames.home_q(), cfg.w_home, cfg.home_gain),),
         )
 
 

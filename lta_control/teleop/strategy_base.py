@@ -58,6 +58,11 @@ class Strategy:
         self.ctl = ctl
         self.name = StrategyId(name)
         self.finishing = False
+        #: what the strategy is waiting on now, for the operator ("" while it is not waiting),
+        #: e.g. "CoM 22 of 50 mm inside the triangle"
+        self.waiting = ""
+        #: why it stopped trying (the robot holds), once it has given up; None while it tries
+        self.gave_up: str | None = None
 
     def enter(self, hand: HandPose | None) -> Problem | None:
         return None

@@ -22,7 +22,8 @@ class TeleopTick:
     """One controller tick.
 
     strategy: the active strategy ("TS0".."TS5"); phase: its phase name ("" where it has
-    none); finishing: it is running its exit phase. left_code, right_code: the decoded
+    none); finishing: it is running its exit phase; waiting: what it waits on ("" when
+    nothing), gave_up: why it stopped trying (None while it tries). left_code, right_code: the decoded
     hands (None: no finger data). ee_target: (3,) EE target position, or None;
     ee_halted: the EE is held fixed in the world. stance: the feet locked on the ground.
     ee_measured, com_measured: (3,) by forward kinematics of the measured robot;
@@ -35,6 +36,8 @@ class TeleopTick:
     strategy: str
     phase: str
     finishing: bool
+    waiting: str
+    gave_up: str | None
     left_code: Code | None
     right_code: Code | None
     ee_target: np.ndarray | None

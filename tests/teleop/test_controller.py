@@ -220,7 +220,7 @@ def test_posture_change_in_ts3_lowers_foot_before_next_strategy(desc, model):
     # Phase logic under test, without MuJoCo. From the home pose the stance shanks'
     # orientation holds stall the default-weight CoM shift short of the lift-off
     # depth in the bare IK (a known limitation, see the issue note); a stiffer CoM
-    # task gets the foot up so the lower/recenter sequence can be checked.
+    # task gets the foot up so the lowering can be checked.
     drv = Driver(TeleopController(desc, TeleopConfig(w_com=10.0)), model)
     ctl = drv.ctl
     foot_frame = desc.foot_frames["FR"]
@@ -247,7 +247,7 @@ def test_posture_change_in_ts3_lowers_foot_before_next_strategy(desc, model):
     first = names.index("TS1a")
     assert all(n == "TS3a" for n in names[:first])
     phases = [p for _, _, p in log[:first]]
-    assert "lower" in phases and "recenter" in phases
+    assert "lower" in phases and "recenter" not in phases  # four feet down: the switch goes on
     # The foot is down (at the height it left) before TS1a starts, and stays there.
     assert log[first - 1][1] == pytest.approx(z_ground, abs=1e-3)
     assert all(abs(z - z_ground) < 1e-3 for _, z, _ in log[first:])
