@@ -24,6 +24,7 @@ from mocap_adapters.virtual_hands import RIGHT_HOME
 from operator_ui.hand_panel import HandPanel
 from operator_ui.record_panel import RecordPanel
 from operator_ui.robot_scene import RobotScene
+from operator_ui.strategy_state import strategy_state
 from operator_ui.ui_health import UiHealth
 
 # Scene legend: red ball = CoM projection, blue square = CoP, yellow = support polygon,
@@ -358,8 +359,10 @@ class Console:
             self.robot.draw(snap)
         colour = STRATEGY_COLOURS.get(snap.strategy[:3], "#6b7280")
         head = "E-STOP LATCHED" if snap.estop else snap.strategy
-        self.strategy_md.content = f"<h1 style='color:{'#dc2626' if snap.estop else colour}'>{head}</h1>" + (
-            f" phase: {snap.phase}" if snap.phase else ""
+        self.strategy_md.content = (
+            f"<h1 style='color:{'#dc2626' if snap.estop else colour}'>{head}</h1>"
+            + (f" phase: {snap.phase}" if snap.phase else "")
+            + strategy_state(snap)
         )
         lc = "".join(map(str, snap.left_code)) if snap.left_code else "-----"
         rc = "".join(map(str, snap.right_code)) if snap.right_code else "-----"

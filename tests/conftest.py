@@ -42,22 +42,33 @@ SAMPLE_REPLAY_ROBOTS = ("b1_z1", "go2_z1", "anymal_kinova")
 @pytest.fixture(scope="session")
 def sample_replays(tmp_path_factory) -> dict[str, tuple[dict, Path | None]]:
     """robot -> (report, trace CSV or None) of the sample clip replayed in MuJoCo, the
-    defaults otherwise; b1_z1's has its trace. Each replay takes ~40-70 s, so they run once,
+    defaults otherwise (with :class:`app.replay.promises.PromiseChecker` watching, see
+    ``sample_promises``); b1_z1's has its trace. Each replay takes ~40-70 s, so they run once,
     two at a time in worker processes: the suite runs one test at a time, which leaves the
     second of a 2-core machine's cores idle. Replays are deterministic (simulated time), so
     a report does not depend on where it ran; only its wall-clock fields (tick_us) do."""
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
-    from app.replay.run import ReplayConfig, run_replay
+    from app.replay.promises import check_session
 
     trace = tmp_path_factory.mktemp("replay") / "trace.csv"
-    configs = {
-        r: ReplayConfig(CLIP, robot=r, trace=trace if r == "b1_z1" else None) for r in SAMPLE_REPLAY_ROBOTS
-    }
+    traces = {r: trace if r == "b1_z1" else None for r in SAMPLE_REPLAY_ROBOTS}
     with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("spawn")) as pool:
-        futures = {r: pool.submit(run_replay, c) for r, c in configs.items()}
-        return {r: (f.result(), configs[r].trace) for r, f in futures.items()}
+        futures = {r: pool.submit(check_session, CLIP, r, None, traces[r]) for r in SAMPLE_REPLAY_ROBOTS}
+        outcomes = {r: f.result() for r, f in futures.items()}
+    _SAMPLE_OUTCOMES.update(outcomes)
+    return {r: (o.report, traces[r]) for r, o in outcomes.items()}
+
+
+_SAMPLE_OUTCOMES: dict = {}
+
+
+@pytest.fixture(scope="session")
+def sample_promises(sample_replays) -> dict:
+    """robot -> :class:`app.replay.promises.SessionOutcome` of the same sample-clip replays:
+    each strategy's promises checked tick by tick while they ran (no extra replay)."""
+    return dict(_SAMPLE_OUTCOMES)
 
 
 @pytest.fixture(scope="session")

@@ -9,8 +9,9 @@ The promises and their thresholds (world frame, metres, radians):
 - every strategy but TS0: stance feet stay where they were put (``stance_slip``: a foot
   in stance moves > ``STANCE_SLIP_M`` from where it was 0.2 s after it landed);
 - TS1a/TS1c: the EE follows the hand (eq 3.14): at the episode's end, once the target has
-  moved ≥ 2 cm, the EE's displacement projected on the target's is 0.6-1.3 of it and
-  points the same way (cosine ≥ 0.8) (``ee_not_following``);
+  moved ≥ 2 cm, the EE is within ``FOLLOW_TOLERANCE_M`` of its target's displacement, or its
+  displacement projected on the target's is 0.6-1.3 of it and points the same way (cosine
+  ≥ 0.8) (``ee_not_following``);
 - TS2a/b, TS3: the EE stays halted in the world (``ee_moved``: > ``HALTED_EE_M``, or
   ``HALTED_EE_STEPPING_M`` through TS2b's automatic steps); TS2a/b without steps: the base
   follows its target as TS1's EE does (``base_not_following``);
@@ -46,6 +47,9 @@ HOME_TILT_RAD = 0.03
 HOME_HEIGHT_M = 0.02
 HOME_JOINT_RAD = 0.1
 TS0_LATENCY_S = 1.0
+#: a follower this close to its commanded displacement follows, whatever the ratio (TS2 names
+#: what holds its base back beyond it: ``BASE_SHORT_M`` in lta_control/teleop/strategies.py)
+FOLLOW_TOLERANCE_M = 0.015
 _LATCH_S = 0.2
 
 
@@ -57,6 +61,27 @@ class BrokenPromise:
     kind: str
     t: float
     detail: str
+
+
+@dataclass(frozen=True)
+class EpisodeFacts:
+    """What one episode did, measured: its strategy and span (s), the TS3 foot's highest
+    rise above where it stood, the EE's largest move in the world, the base's displacement
+    and height change over the episode and its lowest height change on the way (m),
+    whether TS2b stepped, the give-up reason, and (TS5) why the robot is not home at the
+    end (None: home)."""
+
+    strategy: str
+    t0: float
+    t1: float
+    foot_rise_m: float
+    ee_moved_m: float
+    base_moved_m: float
+    base_dz_m: float
+    base_dz_min_m: float
+    stepped: bool
+    gave_up: str | None
+    not_home: str | None
 
 
 @dataclass
@@ -80,13 +105,14 @@ class _Episode:
     feet_p: dict[str, np.ndarray] = field(default_factory=dict)
     slip: float = 0.0
     foot_z0: float = 0.0
+    dz_min: float = 0.0
     said_why: str = ""  # TS2: what the strategy said holds its base back (last tick)
 
 
 def _follow(d_cmd: np.ndarray, d_got: np.ndarray) -> str | None:
     """Why ``d_got`` does not follow ``d_cmd`` (scale 0.6-1.3, cosine ≥ 0.8), or None."""
     n = float(np.linalg.norm(d_cmd))
-    if n < 0.02:
+    if n < 0.02 or float(np.linalg.norm(d_got - d_cmd)) < FOLLOW_TOLERANCE_M:
         return None
     scale = float(d_got @ d_cmd) / (n * n)
     cos = float(d_got @ d_cmd) / (n * max(float(np.linalg.norm(d_got)), 1e-9))
@@ -102,6 +128,8 @@ class PromiseChecker:
         self.broken: list[BrokenPromise] = []
         #: (strategy, what it said) for promises not kept whose reason the strategy named
         self.named: list[tuple[str, str]] = []
+        #: what each finished episode did (tests read it)
+        self.episodes: list[EpisodeFacts] = []
         self.ep: _Episode | None = None
         self._latencies_seen = 0
         self._last_t = 0.0
@@ -112,12 +140,12 @@ class PromiseChecker:
         if self.ep is None or self.ep.name != name:
             self._close(ctl)
             self.ep = self._open(t, name, ctl) if name != "TS0" and ctl.measured is not None else None
-        if len(ctl.ts0_latencies) > self._latencies_seen:
+        if len(getattr(ctl, "ts0_latencies", ())) > self._latencies_seen:
             for lat in ctl.ts0_latencies[self._latencies_seen :]:
                 if lat > TS0_LATENCY_S:
                     left = ctl.transitions[-2][0] if len(ctl.transitions) > 1 else "?"
                     self._broke(str(left), "ts0_slow", t, f"TS0 obeyed after {lat:.2f} s")
-            self._latencies_seen = len(ctl.ts0_latencies)
+            self._latencies_seen = len(getattr(ctl, "ts0_latencies", ()))
         if self.ep is not None and ctl.measured is not None:
             self._tick(t, ctl, self.ep)
 
@@ -165,16 +193,17 @@ class PromiseChecker:
                 ep.slip = max(ep.slip, float(np.linalg.norm(p - ep.feet_p[k])))
         if ep.name.startswith("TS3"):
             ep.shift_s = float(getattr(s, "shift_s", 0.0))
-            ep.gave_up = s.gave_up
+            ep.gave_up = getattr(s, "gave_up", None)  # (getattr: the checker also runs on older code)
             up = float(ctl.measured_feet[s.foot][2]) - ep.foot_z0
             ep.lift = max(ep.lift, up)
             if up > 0.01 and s.phase in ("lift", "teleop"):
                 others = np.array([ctl.measured_feet[k][:2] for k in FOOT_ORDER if k != s.foot])
                 ep.com_outside = min(ep.com_outside, signed_margin(ctl.measured_com[:2], others))
         if ep.name.startswith("TS2"):
-            ep.said_why = s.waiting
+            ep.said_why = getattr(s, "waiting", "")
         if ep.name == "TS4" and float(np.linalg.norm(ctl.velocity_command[:2])) > 0.03:
             ep.moving_s += ctl.config.dt
+        ep.dz_min = min(ep.dz_min, float(m.base_pos[2] - ep.base0[2]))
         ep.last_base = m.base_pos.copy()  # type: ignore[attr-defined]
         ep.last_ee = ee.copy()  # type: ignore[attr-defined]
         ep.last_target = None if ctl.ee_target is None else ctl.ee_target[0].copy()  # type: ignore[attr-defined]
@@ -190,6 +219,21 @@ class PromiseChecker:
         t, name, cfg = self._last_t, ep.name, ctl.config
         lasted = t - ep.t0
         stepped = ctl.auto_steps > ep.auto_steps
+        self.episodes.append(
+            EpisodeFacts(
+                name,
+                round(ep.t0, 3),
+                round(t, 3),
+                ep.lift,
+                ep.ee_drift,
+                float(np.linalg.norm(ep.last_base - ep.base0)),
+                float(ep.last_base[2] - ep.base0[2]),
+                ep.dz_min,
+                stepped,
+                ep.gave_up,
+                _not_home(ctl, ep.last_m) if name == "TS5" else None,
+            )
+        )
         if ep.slip > STANCE_SLIP_M:
             self._broke(name, "stance_slip", t, f"a stance foot moved {ep.slip * 1e3:.0f} mm")
         if name in ("TS1a", "TS1c") and ep.target0 is not None and ep.last_target is not None:
@@ -208,7 +252,7 @@ class PromiseChecker:
                 else:
                     self._broke(name, "base_not_following", t, why)
         if name.startswith("TS3"):
-            needed = ep.shift_s + cfg.ts3_settle_timeout_s + cfg.ts3_lift_s
+            needed = ep.shift_s + getattr(cfg, "ts3_settle_timeout_s", 1.5) + cfg.ts3_lift_s
             if ep.lift < 0.5 * cfg.foot_clearance and ep.gave_up is None and lasted > needed:
                 self._broke(
                     name, "no_lift", t, f"foot rose {ep.lift * 1e3:.0f} mm in {lasted:.1f} s, no reason given"
@@ -238,7 +282,7 @@ def _not_home(ctl, m) -> str | None:
     """Why the measured robot ``m`` is not home (attitude, height, arm joints), or None."""
     roll, pitch, _ = Rotation.from_quat(m.base_quat).as_euler("xyz")
     feet_z = float(np.mean([ctl.measured_feet[k][2] for k in FOOT_ORDER]))
-    dz = float(m.base_pos[2]) - feet_z - ctl.nominal_height()
+    dz = float(m.base_pos[2]) - feet_z - (ctl.desc.home_base_height - ctl.desc.foot_radius)
     home = ctl.frames.joints_of(ctl.frames.home_q())
     arm = [i for i, j in enumerate(ctl.desc.joints) if j.name in ctl.desc.arm_joints]
     dq = float(np.max(np.abs(m.q[arm] - home[arm]))) if arm else 0.0
@@ -259,6 +303,7 @@ class SessionOutcome:
     report: dict
     broken: tuple[BrokenPromise, ...]
     named: tuple[tuple[str, str], ...] = ()
+    episodes: tuple[EpisodeFacts, ...] = ()
 
     @property
     def failed(self) -> bool:
@@ -267,9 +312,11 @@ class SessionOutcome:
         return bool(r["fell"] or r["joint_limit_violations"] or r["qp_failures"] or self.broken)
 
 
-def check_session(clip: Path, robot: str, teleop: TeleopConfig | None = None) -> SessionOutcome:
-    """Replay ``clip`` on ``robot`` in MuJoCo (simulated clock, metrics in-process) with a
-    :class:`PromiseChecker` watching every tick."""
+def check_session(
+    clip: Path, robot: str, teleop: TeleopConfig | None = None, trace: Path | None = None
+) -> SessionOutcome:
+    """Replay ``clip`` on ``robot`` in MuJoCo (simulated clock, metrics in-process, the
+    per-tick CSV at ``trace`` if given) with a :class:`PromiseChecker` watching every tick."""
     from app.replay.run import ReplayConfig, run_replay  # run imports this module's neighbours
 
     checker = PromiseChecker()
@@ -279,7 +326,9 @@ def check_session(clip: Path, robot: str, teleop: TeleopConfig | None = None) ->
         holder["ctl"] = ctl
         checker(t, ctl, sim)
 
-    cfg = ReplayConfig(clip=clip, robot=robot, metrics_process=False, teleop=teleop or TeleopConfig())
+    cfg = ReplayConfig(
+        clip=clip, robot=robot, metrics_process=False, teleop=teleop or TeleopConfig(), trace=trace
+    )
     report = run_replay(cfg, observe)
     broken = tuple(checker.finish(holder["ctl"]))
-    return SessionOutcome(report, broken, tuple(checker.named))
+    return SessionOutcome(report, broken, tuple(checker.named), tuple(checker.episodes))

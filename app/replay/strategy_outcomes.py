@@ -37,8 +37,14 @@ def give_up_summary(events: list[tuple[float, str, str]]) -> dict:
 
 
 def latency_summary(latencies: list[float]) -> dict:
-    """``{"count", "median", "max"}`` of TS0 latencies (s); None figures when there were none."""
+    """``{"count", "median", "max", "values"}`` of TS0 latencies (s); None figures when there
+    were none."""
     if not latencies:
-        return {"count": 0, "median": None, "max": None}
+        return {"count": 0, "median": None, "max": None, "values": []}
     a = np.asarray(latencies)
-    return {"count": int(a.size), "median": round(float(np.median(a)), 4), "max": round(float(a.max()), 4)}
+    return {
+        "count": int(a.size),
+        "median": round(float(np.median(a)), 4),
+        "max": round(float(a.max()), 4),
+        "values": [round(float(v), 4) for v in a],
+    }

@@ -366,6 +366,8 @@ class ControlService:
             t=ctl.t,
             strategy=ctl.strategy_name,
             phase=str(getattr(ctl.strategy, "phase", "")),
+            waiting=ctl.strategy.waiting,
+            gave_up=ctl.strategy.gave_up,
             left_code=getattr(sel, "left_code", None),
             right_code=getattr(sel, "right_code", None),
             estop=self.estop,

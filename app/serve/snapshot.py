@@ -52,6 +52,9 @@ class Snapshot:
     hands: dict | None = None
     #: The console's dataset recorder (ConsoleRecorder.status); None without ``--dataset``.
     recording: dict | None = None
+    #: what the strategy waits on ("" when nothing) and why it gave up (None while it tries)
+    waiting: str = ""
+    gave_up: str | None = None
 
     def to_json(self) -> dict:
         """JSON-friendly summary (no geometry)."""
@@ -59,6 +62,8 @@ class Snapshot:
             "t": self.t,
             "strategy": self.strategy,
             "phase": self.phase,
+            "waiting": self.waiting,
+            "gave_up": self.gave_up,
             "left_code": "".join(map(str, self.left_code)) if self.left_code else None,
             "right_code": "".join(map(str, self.right_code)) if self.right_code else None,
             "estop": self.estop,
