@@ -42,13 +42,17 @@ def test_straight_up_or_down_is_a_rotation(d) -> None:
     np.testing.assert_allclose(R[:, 0], np.array(d) / np.linalg.norm(d), atol=1e-6)
 
 
-def test_random_directions_give_proper_rotations() -> None:
+def test_random_directions_give_the_pointing_frame_as_a_proper_rotation() -> None:
     rng = np.random.default_rng(0)
     for d in rng.normal(size=(50, 3)):
         R = pointing_rotation(d)
         np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
         assert np.isclose(np.linalg.det(R), 1.0)
-        assert abs(R[1, 2]) < 1e-12 or True
+        x = d / np.linalg.norm(d)
+        np.testing.assert_allclose(R[:, 0], x, atol=1e-12)  # x̂ along the direction
+        up = np.array([0.0, 0.0, 1.0]) - x[2] * x  # eq 6.5: world up made orthogonal to x̂
+        np.testing.assert_allclose(R[:, 2], up / np.linalg.norm(up), atol=1e-12)
+        np.testing.assert_allclose(R[:, 1], np.cross(R[:, 2], R[:, 0]), atol=1e-12)  # ŷ = ẑ × x̂
         assert R[2, 1] == pytest.approx(0.0, abs=1e-12)  # ŷ horizontal: no roll
 
 
