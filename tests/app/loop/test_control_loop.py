@@ -124,12 +124,14 @@ def test_a_sink_ends_the_run_and_the_others_still_see_that_tick():
 
 def test_the_paced_clock_counts_ticks_and_stops_after_max_ticks():
     clock = PacedClock(0.002, rest_s=0.0, max_cpu_share=0.94, spin=False, max_ticks=7)
-    ctl = Echo()
-    ControlLoop(SimRobot(), ctl, lambda t: 0.0, clock, []).run()
+    robot, ctl = SimRobot(), Echo()
+    ControlLoop(robot, ctl, lambda t: 0.0, clock, []).run()
     assert clock.ticks == 7 and len(ctl.seen) == 7
     # the paced clock's time is the sum of its periods
     assert np.allclose([s[0] for s in ctl.seen], np.arange(7) * 0.002)
-    assert clock.deadline_misses >= 0 and set(clock.timing()) >= {"work_us", "late_us", "recent_misses"}
+    # stopped after the 7th: the robot was commanded 7 times, and the clock stays stopped
+    assert robot.calls == ["read"] + ["send", "advance", "read"] * 7
+    assert clock.begin_tick() is False and clock.ticks == 7
 
 
 class SignalsItself:
