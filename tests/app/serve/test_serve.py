@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 from serve_helpers import CLIP, PATIENCE, REPO, Served, free_port, run_cli, wait_until
 
 
@@ -27,18 +28,26 @@ def test_standing_robot_has_its_centre_of_pressure_inside_the_feet():
     assert st["loop_hz"] > 0.0 and "real-time off" in st["scheduling"]
 
 
+def _bind(port: int) -> None:
+    """Listen on ``port`` as a restarted server would (SO_REUSEADDR passes TIME_WAIT, not a
+    listener): raises OSError while something still listens there."""
+    with socket.socket() as sock:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(("127.0.0.1", port))
+        sock.listen()
+
+
 def test_sigint_exits_zero_and_frees_the_port():
     s = Served()
-    assert s.state()["ticks"] >= 0
+    s.ticks_after(10, "the loop to run")
+    for port in (s.port, s.status_port):  # taken while it runs: so "freed" below means something
+        with pytest.raises(OSError):
+            _bind(port)
     s.proc.send_signal(signal.SIGINT)
     rc = s.proc.wait(PATIENCE)
     assert rc == 0, "".join(s.lines)
     for port in (s.port, s.status_port):
-        with socket.socket() as sock:
-            # As a restarted server binds (SO_REUSEADDR passes TIME_WAIT, not a listener).
-            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-            sock.bind(("127.0.0.1", port))  # raises if something still listens
-            sock.listen()
+        _bind(port)  # raises if something still listens
 
 
 def test_remote_bind_warns_and_generates_a_token():
