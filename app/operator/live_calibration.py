@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -27,32 +28,39 @@ PROMPTS = ("open both hands", "make two fists")
 
 
 class CalibrationSession:
-    """Collects rows of ``template``'s channels for the two prompts (monotonic clock)."""
+    """Collects rows of ``template``'s channels for the two prompts, each row stamped on
+    arrival by ``clock`` (s; the monotonic clock unless a test drives its own)."""
 
     def __init__(
-        self, template: BvhClip, source: str, prompt_s: float = PROMPT_S, settle_s: float = SETTLE_S
+        self,
+        template: BvhClip,
+        source: str,
+        prompt_s: float = PROMPT_S,
+        settle_s: float = SETTLE_S,
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.template, self.source = template, source
         self.prompt_s, self.settle_s = prompt_s, settle_s
-        self.t0 = time.monotonic()
+        self.clock = clock
+        self.t0 = clock()
         self._rows: list[tuple[float, np.ndarray]] = []
         self._lock = threading.Lock()
 
     def add(self, row: np.ndarray, _frame: object = None) -> None:
         """A channel row (file units, degrees), now; the signature of ``AxisLiveSource.row_sink``."""
         with self._lock:
-            self._rows.append((time.monotonic(), np.array(row, dtype=float)))
+            self._rows.append((self.clock(), np.array(row, dtype=float)))
 
     def prompt(self) -> str:
         """What the operator is asked to do now, with the seconds left."""
-        dt = time.monotonic() - self.t0
+        dt = self.clock() - self.t0
         k = min(int(dt // self.prompt_s), 1)
         left = max(0.0, (k + 1) * self.prompt_s - dt)
         return f"{PROMPTS[k]} ({left:.0f} s)"
 
     @property
     def finished(self) -> bool:
-        return time.monotonic() - self.t0 >= 2 * self.prompt_s
+        return self.clock() - self.t0 >= 2 * self.prompt_s
 
     def result(self) -> OperatorCalibration:
         """The calibration of the recorded rows (CalibrationError says why not)."""
