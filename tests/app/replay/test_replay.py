@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -95,7 +96,16 @@ def test_b1_z1_report_and_trace_carry_the_documented_fields(b1):
         assert key in r
     assert r["robot"] == "b1_z1"
     assert r["ticks"] == round(r["sim_time_s"] / 0.002)  # every 2 ms controller tick was run
-    assert 0 <= r["deadline_misses"] <= r["ticks"]
+    # deadline_misses: the ticks over the 2 ms period, so as many as the ticks' order
+    # statistics say are over it (numpy's linear quantile q lies between the sorted values at
+    # floor and ceil of q·(n - 1)): over 2 ms, every tick from ceil on is; not, none before
+    n, misses = r["ticks"], r["deadline_misses"]
+    for q, v in ((0.5, r["tick_us"]["median"]), (0.99, r["tick_us"]["p99"])):
+        h = q * (n - 1)
+        if v > 0.002 * 1e6:
+            assert misses >= n - math.ceil(h), (q, v, misses, n)
+        else:
+            assert misses <= n - 1 - math.floor(h), (q, v, misses, n)
     # the QP (assembly + solve) is a span inside each tick, so its order statistics are too
     assert 0 < r["qp_solve_us"]["median"] <= r["tick_us"]["median"]
     assert r["qp_solve_us"]["p99"] <= r["tick_us"]["p99"]
