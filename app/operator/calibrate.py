@@ -71,9 +71,13 @@ def calibrate_live(
     prompt_s: float = PROMPT_S,
     settle_s: float = SETTLE_S,
     transport: str = "tcp",
+    clock: Callable[[], float] = time.monotonic,
+    sleep: Callable[[float], None] = time.sleep,
 ) -> OperatorCalibration:
     """Prompt the operator over a live Axis stream (TCP client, or UDP bound to host:port)
-    and derive the calibration."""
+    and derive the calibration. ``clock`` stamps each row on arrival and starts each prompt,
+    ``sleep`` lasts the prompt (s; the monotonic clock and a real sleep unless a test
+    drives its own); the wait for the stream's first frame is in real time."""
     from mocap_adapters.axis_stream import AxisLiveSource
 
     clip = load_bvh(template)
@@ -83,7 +87,7 @@ def calibrate_live(
 
     def sink(row: np.ndarray, _frame: object) -> None:
         with lock:
-            rows.append((time.monotonic(), row.copy()))
+            rows.append((clock(), row.copy()))
 
     src.row_sink = sink
     src.start()
@@ -96,8 +100,8 @@ def calibrate_live(
         spans = {}
         for what, prompt in (("open", "open both hands"), ("fist", "make two fists")):
             say(f"calibrate: {prompt} ({prompt_s:g} s)")
-            t0 = time.monotonic()
-            time.sleep(prompt_s)
+            t0 = clock()
+            sleep(prompt_s)
             spans[what] = (t0 + settle_s, t0 + prompt_s)
     finally:
         src.stop()

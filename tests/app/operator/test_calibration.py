@@ -7,11 +7,13 @@ ones (``tests/pn_postures.py``), not away from the rest pose.
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 import numpy as np
 import pytest
 from pn_postures import PN_PART1, hierarchy_text, operator, pn_clip, session_rows
+from serve_helpers import wait_until
 
 from app import cli
 from app.operator.calibration import CalibrationError, load_calibration, save_calibration
@@ -140,11 +142,32 @@ def test_bad_windows_and_bad_files_name_the_problem(calibrated, tmp_path: Path) 
         run_replay(ReplayConfig(clip=session, calibration=other, metrics_process=False, duration_s=0.01))
 
 
+class _RowClock:
+    """``calibrate_live``'s clock here: 8 ms (the stream's frame time) on for each row the
+    receive thread stamps, so each prompt holds its 100 rows however slow the host; the
+    prompt's sleep waits (polling) until the rows have moved the clock through it."""
+
+    def __init__(self) -> None:
+        self.t, self.rows = 0.0, 0
+        self._main = threading.get_ident()
+        self._lock = threading.Lock()
+
+    def __call__(self) -> float:
+        with self._lock:
+            if threading.get_ident() != self._main:  # a row arriving
+                self.rows += 1
+                self.t = self.rows * 0.008
+            return self.t
+
+    def sleep(self, s: float) -> None:
+        end = self() + s
+        wait_until(lambda: self() >= end, f"{s} s of rows")
+
+
 def test_live_calibration_over_tcp_follows_its_prompts(template) -> None:
     """``calibrate --mocap axis:HOST:PORT``: the broadcaster streams what the operator does;
-    on each prompt the 'operator' (this test) switches posture."""
-    import threading
-
+    on each prompt the 'operator' (this test) switches posture. Rows are timed on the
+    stream's frames (``_RowClock``), not on the wall clock."""
     from app.operator.calibrate import calibrate_live
     from mocap_adapters.axis_broadcaster import AxisBroadcaster
 
@@ -155,6 +178,7 @@ def test_live_calibration_over_tcp_follows_its_prompts(template) -> None:
     threading.Thread(target=b.serve_tcp, args=("127.0.0.1", 0, ready), daemon=True).start()
     assert ready.wait(5)
     said: list[str] = []
+    clock = _RowClock()
 
     def say(msg: str) -> None:
         said.append(msg)
@@ -162,7 +186,8 @@ def test_live_calibration_over_tcp_follows_its_prompts(template) -> None:
         b.switch_to(clips[code])
 
     try:
-        cal = calibrate_live("127.0.0.1", b.port, PN_PART1, say=say, prompt_s=0.8, settle_s=0.4)
+        cal = calibrate_live("127.0.0.1", b.port, PN_PART1, say=say, prompt_s=0.8, settle_s=0.4,
+                             clock=clock, sleep=clock.sleep)  # fmt: skip
     finally:
         b.stop()
     assert [m.split(":")[1].split("(")[0].strip() for m in said] == ["open both hands", "make two fists"]
