@@ -81,8 +81,19 @@ class RobotLinkConfig:
 class RobotLink:
     """Serves one robot over Zenoh; :meth:`run` is its real-time loop."""
 
-    def __init__(self, io: RobotIO, cfg: RobotLinkConfig, opts: BackendOptions) -> None:
+    def __init__(
+        self,
+        io: RobotIO,
+        cfg: RobotLinkConfig,
+        opts: BackendOptions,
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
+        """``clock`` (s) times the watchdog, the arrivals and the loop's periods, ``sleep``
+        waits through each period's slack: the monotonic clock and a real sleep unless a
+        test drives its own."""
         self.io, self.cfg = io, cfg
+        self._clock, self._sleep = clock, sleep
         self.names = tuple(io.joint_names)
         n = self.n = len(self.names)
         if not 0.0 < cfg.time_scale <= 1.0:
@@ -120,7 +131,7 @@ class RobotLink:
         self._state_enc = wire.StateEncoder(n, self.session_id)
         self._cmd_ages = np.zeros(1024)  # ms from a command's arrival to its first use
         self._n_ages = 0
-        self._t0 = time.monotonic()
+        self._t0 = self._clock()
         self._z = open_session(opts)
         z, k = self._z, self.keys
         self._pub_state = state_publisher(z, k.state)
@@ -135,7 +146,7 @@ class RobotLink:
 
     # -- Zenoh callbacks: validate, hand over ----------------------------------------------
     def _on_cmd(self, sample: zenoh.Sample) -> None:
-        now = time.monotonic()
+        now = self._clock()
         buf = sample.payload.to_bytes()
         try:
             h, cmd = wire.decode_cmd(buf, self.n)
@@ -179,7 +190,7 @@ class RobotLink:
             self.cfg.watchdog_s,
             self.cfg.time_scale,
         )
-        query.reply(self.keys.info, wire.encode_info(info, time.monotonic()))
+        query.reply(self.keys.info, wire.encode_info(info, self._clock()))
 
     def _on_claim(self, query: zenoh.Query) -> None:
         try:
@@ -202,7 +213,7 @@ class RobotLink:
                     self._filter.follow(0)
                     self._released = True  # a deliberate release: hold, do not damp
         reply = wire.ClaimReply(granted, holder[0] if holder else 0, holder[1] if holder else "")
-        query.reply(self.keys.claim, wire.encode_claim_reply(reply, self.session_id, time.monotonic()))
+        query.reply(self.keys.claim, wire.encode_claim_reply(reply, self.session_id, self._clock()))
 
     def _on_console(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
@@ -251,9 +262,9 @@ class RobotLink:
         last_valid = None  # arrival time of the newest valid command
         ramp_t0 = 0.0
         echo_seq, echo_stamp = 0, 0.0
-        deadline = time.monotonic()
+        deadline = self._clock()
         while not self._stop.is_set():
-            now = time.monotonic()
+            now = self._clock()
             latest = self._latest
             fresh = latest is not None and latest is not used
             if fresh:
@@ -319,19 +330,19 @@ class RobotLink:
             m_state = io.read()
             self.robot_t = m_state.t
             msg = self._state_enc.encode(
-                m_state, self.mode, holder, echo_seq, echo_stamp, time.monotonic(), self.reason
+                m_state, self.mode, holder, echo_seq, echo_stamp, self._clock(), self.reason
             )
             self._pub_state.put(msg)
             self.ticks += 1
             if on_tick is not None:
                 on_tick()
             deadline += period
-            slack = deadline - time.monotonic()
+            slack = deadline - self._clock()
             if slack > 0:
-                time.sleep(slack)
+                self._sleep(slack)
             elif slack < -period:
                 self.overruns += 1
-                deadline = time.monotonic()  # do not run lost periods back to back
+                deadline = self._clock()  # do not run lost periods back to back
 
     def close(self) -> None:
         self.stop()
@@ -343,7 +354,7 @@ class RobotLink:
 
     def status(self) -> dict:
         """What ``GET /state`` of ``robot-sim`` reports."""
-        wall = time.monotonic() - self._t0
+        wall = self._clock() - self._t0
         ages = self._cmd_ages[: min(self._n_ages, self._cmd_ages.size)]
         holder = self.holder
         return {

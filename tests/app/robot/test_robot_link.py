@@ -1,8 +1,10 @@
 """The robot over Zenoh, between real processes on loopback: ``lta-console robot-sim``
 (MuJoCo in real time behind Zenoh) and consoles (``ZenohBackend``, ``replay --backend
 zenoh``). Watchdogs, rejected messages, joint-name checks and single-controller
-arbitration. Nothing here asserts on wall-clock time: reaction times are the robot's own
-report, waits poll a condition (``serve_helpers.wait_until``)."""
+arbitration. Nothing here asserts on wall-clock time: waits poll a condition
+(``serve_helpers.wait_until``); the watchdog's timing, on an injected clock, is tested in
+test_robot_link_watchdog.py, and how fast a real host's robot damps after a kill is
+measured in ``bench/zenoh_rtt.py``."""
 
 from __future__ import annotations
 
@@ -11,7 +13,6 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 
 import numpy as np
 import pytest
@@ -25,7 +26,6 @@ from app.backends.zenoh_session import open_session
 from app.loop.clocks import PacedClock
 from app.loop.link_guard import LinkGuard
 from app.loop.runner import ControlLoop
-from app.robot.robot_link import RobotLink, RobotLinkConfig
 from app.robot.robot_sim import home_configuration
 from lta_control.types import JointCommand, MeasuredState
 from robots import registry
@@ -90,7 +90,7 @@ def test_the_sample_clip_over_zenoh_visits_the_same_strategies_with_comparable_e
     assert robot_state["holder"] is None
 
 
-def test_killing_the_controller_damps_the_robot_within_100_ms():
+def test_killing_the_controller_damps_the_robot_and_frees_control():
     robot = RobotSim()
     ctl = subprocess.Popen(
         [sys.executable, "-m", "app.cli", "replay", str(CLIP), "--backend", "zenoh", "--connect",
@@ -110,7 +110,7 @@ def test_killing_the_controller_damps_the_robot_within_100_ms():
     finally:
         ctl.kill()
     assert s["last_trip_reason"] in ("watchdog", "holder_lost")  # the trip after the kill
-    assert 0 <= s["last_trip_reaction_ms"] < 100.0
+    assert s["last_trip_reaction_ms"] is not None  # timed from the killed console's last command
     assert wait_until(lambda: robot.state()["holder"] is None, "control is free again") is True
 
 
@@ -288,91 +288,3 @@ def test_a_zenoh_config_file_gives_the_endpoints_and_a_bad_one_is_named(tmp_path
     bad.write_text("{ mode: ")
     with pytest.raises(LinkConfigError, match=r"bad\.json5"):
         zenoh_config(BackendOptions(zenoh_config=bad))
-
-
-class _RecordingIO:
-    """Stand-in hardware (1 kHz): records every set-point the link applies."""
-
-    def __init__(self) -> None:
-        q = home_configuration(DESC)
-        z3 = np.zeros(3)
-        self.state = MeasuredState(0.0, q[:3], q[3:7], z3, z3, q[7:].copy(), np.zeros(len(DESC.joints)),
-                                   np.ones(4, dtype=bool))  # fmt: skip
-        self.applied: list[tuple[np.ndarray, np.ndarray]] = []
-
-    @property
-    def joint_names(self) -> tuple[str, ...]:
-        return tuple(j.name for j in DESC.joints)
-
-    def read(self) -> MeasuredState:
-        return self.state
-
-    def apply(self, cmd: JointCommand) -> None:
-        self.applied.append((cmd.q.copy(), cmd.dq.copy()))
-
-    def step(self) -> None:
-        time.sleep(0.001)  # the stand-in hardware's period, not a synchronisation
-
-
-def _hold_until_damping(
-    io: _RecordingIO, q: np.ndarray, dq: np.ndarray, watchdog_s: float, time_scale: float = 1.0
-) -> ZenohBackend:
-    """A real RobotLink (the description's limits, no ramp) on ``io`` and a real
-    ZenohBackend: one command (q, q̇), then silence until the robot's watchdog damps."""
-    ep = f"tcp/127.0.0.1:{free_port()}"
-    j = DESC.joints
-    kp, kd = tuple(x.kp for x in j), tuple(x.kd for x in j)
-    cfg = RobotLinkConfig("b1_z1", watchdog_s=watchdog_s, ramp_s=0.0, kp=kp, kd=kd, time_scale=time_scale,
-                          q_lower=tuple(x.lower for x in j), q_upper=tuple(x.upper for x in j))  # fmt: skip
-    link = RobotLink(io, cfg, BackendOptions(listen=(ep,)))
-    th = threading.Thread(target=link.run, daemon=True)
-    th.start()
-    b = ZenohBackend(DESC, home_configuration(DESC), BackendOptions(connect=(ep,)))
-    try:
-        b.connect()
-        b.send(JointCommand(q, dq, np.zeros(len(j)), np.array(kp), np.array(kd)))
-        wait_until(lambda: link.mode.name == "DAMPING", "the watchdog trips")
-    finally:
-        b.close()
-        link.stop()
-        th.join(10)
-        link.close()
-    return b
-
-
-def test_a_command_held_through_a_console_stall_never_carries_a_joint_past_its_limit():
-    """The robot moves a held set-point on along q̇_d (latency compensation); a command at a
-    limit with an outward velocity, then silence (a stalled console), must stop at the limit
-    with the outward velocity target dropped, until the watchdog damps."""
-    io = _RecordingIO()
-    j = DESC.joints
-    k = next(i for i, x in enumerate(j) if x.name.endswith("calf_joint"))
-    q, dq = io.state.q.copy(), np.zeros(len(j))
-    q[k], dq[k] = j[k].upper - 1e-3, 2.0  # 1 mrad inside, moving out at 2 rad/s
-    q[0], dq[0] = j[0].lower + 1e-3, -2.0
-    _hold_until_damping(io, q, dq, watchdog_s=0.2)
-    held = [(aq, adq) for aq, adq in io.applied if aq[k] != io.state.q[k]]  # not hold/damping
-    assert len(held) > 50  # the held command was applied for many periods before damping
-    assert max(aq[k] for aq, _ in held) == j[k].upper and min(aq[0] for aq, _ in held) == j[0].lower
-    at_limit = [adq for aq, adq in held if aq[k] == j[k].upper]
-    assert at_limit and all(adq[k] == 0.0 and adq[0] == 0.0 for adq in at_limit)
-    assert all(j[i].lower <= aq[i] <= j[i].upper for aq, _ in held for i in range(len(j)))
-
-
-@pytest.mark.parametrize("scale", [1.0, 0.5])
-def test_a_slowed_robot_moves_a_held_set_point_on_robot_time(scale):
-    """``time_scale`` < 1 (robot-sim slower than real time): the held command's set-point
-    moves along q̇_d by robot time, ``q̇ · age · scale``, so in the wall seconds before the
-    watchdog trips it travels ``scale`` times as far as on a real-time robot."""
-    io = _RecordingIO()
-    j = DESC.joints
-    k = int(np.argmax([x.upper - x.lower for x in j]))  # room for 0.2 rad either way
-    q, dq = io.state.q.copy(), np.zeros(len(j))
-    q[k], dq[k] = 0.5 * (j[k].lower + j[k].upper), 0.5  # rad, rad/s
-    watchdog = 0.4
-    b = _hold_until_damping(io, q, dq, watchdog, time_scale=scale)
-    assert b.time_scale == scale  # INFO told the console
-    travel = max(aq[k] - q[k] for aq, _ in io.applied if aq[k] != io.state.q[k])  # not hold/damping
-    # The last held tick comes at most ``watchdog`` wall seconds after the command arrived;
-    # the lower bound allows a 200 ms stall of this host before it.
-    assert 0.5 * 0.5 * scale * watchdog < travel <= 0.5 * scale * watchdog + 1e-9
