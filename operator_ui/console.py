@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections import deque
+from collections import Counter, deque
 from pathlib import Path
 
 import numpy as np
@@ -89,6 +89,7 @@ class Console:
         # "Access" panel. E-STOP stays live for every viewer: stopping is never gated.
         self.token = token
         self._authorized: set[int] = set()
+        self.refused: Counter[str] = Counter()  # per control's label: events _allowed refused
         self.recordings = recordings
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.server.initial_camera.position = (1.6, -1.9, 1.3)
@@ -254,10 +255,15 @@ class Console:
         cid = getattr(event, "client_id", None)
         if cid in self._authorized:
             return True
+        self.refused[str(getattr(getattr(event, "target", None), "label", None) or "scene")] += 1
         client = getattr(event, "client", None)
         if client is not None:
             client.add_notification("view-only", "enter the access token first", auto_close_seconds=3.0)
         return False
+
+    def access(self) -> dict:
+        """For the status endpoint: whether a token gates commands, and what it refused."""
+        return {"token": self.token is not None, "refused": dict(self.refused)}
 
     def _guard(self, fn):
         def wrapped(event) -> None:

@@ -255,6 +255,7 @@ def run(args: argparse.Namespace) -> int:
                     | {
                         "ui_hz": console.ui_hz,
                         "ui": console.health(),
+                        "access": console.access(),
                         "clients": console.clients,
                         "timing": service.snapshot().timing,
                         "scheduling": service.scene.scheduling,
