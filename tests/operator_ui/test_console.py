@@ -141,10 +141,14 @@ def test_estop_latches_and_blocks_commands_until_released(served, browser):
     assert s0["strategy"] == "TS0"
     click(browser, "TS1a")
     click(browser, "+z")
+    # the nudge reached the service (its virtual hand rose 2 cm), yet the robot stays put
+    z0 = s0["hand"][2]
+    wait_until(lambda: served.state()["hand"][2] - z0 > 0.015, "the +z nudge to reach the service")
     s1 = served.ticks_after(600, "1.2 s of loop ticks")
     assert s1["estop"] and s1["strategy"] == "TS0"
     assert np.linalg.norm(np.subtract(s1["ee"], s0["ee"])) < 0.005
     click(browser, "Release")
+    # and so had the TS1a click: released, the controller takes it up
     wait_until(lambda: served.state()["strategy"] == "TS1a", "TS1a after release")
     click(browser, "TS0")
     wait_until(lambda: served.state()["strategy"] == "TS0", "TS0")
