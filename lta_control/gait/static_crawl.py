@@ -6,8 +6,10 @@ Pure planning, no solver: every tick :meth:`StaticCrawl.step` returns a
 should be) that a strategy turns into WBC tasks. Positions are world frame, m.
 Feet keys follow ``robots.description.FOOT_ORDER`` (FL, FR, RL, RR).
 
-Per leg: ``shift`` (4 feet down, CoM moves to the centroid of the next support
-triangle) → ``swing`` (foot lifts on a sine apex profile while moving to its
+Per leg: ``shift`` (4 feet down, CoM moves into the next support triangle, and the
+foot lifts only once the CoM it is given is ``com_margin - liftoff_tolerance`` inside it:
+a CoM that overshot its target, on a thin triangle, waits and says so in
+:attr:`StaticCrawl.waiting`) → ``swing`` (foot lifts on a sine apex profile while moving to its
 foothold) → next leg. Footholds: the nominal stance offset (base-yaw frame) around
 the planned base position half a stance period after touchdown (a Raibert-like
 choice that keeps each foot centred under its hip over its stance).
@@ -20,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lta_control.wbc.support_polygon import shift_target
+from lta_control.wbc.support_polygon import shift_target, signed_margin, triangle_depth
 
 #: Lateral-sequence crawl: each swing foot's diagonal partner never swings next.
 CRAWL_SEQUENCE: tuple[str, ...] = ("RL", "FL", "RR", "FR")
@@ -47,6 +49,18 @@ class CrawlConfig:
     max_speed: float = 0.08
     max_yaw_rate: float = 0.2
     max_step: float = 0.15
+    # The foot lifts once the CoM is this close to com_margin inside its triangle, m: TS2b's
+    # automatic steps lifted a foot on a timer with the CoM 24 of 50 mm inside a thin
+    # triangle (a foot TS3 had moved), and the robot tipped over (bench/session_fuzz.py seed 13).
+    liftoff_tolerance: float = 0.01
+    # A triangle less deep than com_margin + this (its inradius, m) is too thin to lift a foot
+    # from: the crawl holds on four feet and says so (the same session's triangle was 66 mm).
+    triangle_reserve: float = 0.02
+    # ... or than this fraction of the nominal stance's triangle depth (b1_z1 146 mm, go2_z1
+    # 95): a rear foot that an interrupted turning crawl left under the body made the next
+    # triangle thin, and the body tipped over its edge (session seed 28). The crawl then
+    # lifts another foot first, one whose triangle is deep enough (the inboard one).
+    min_triangle_fraction: float = 0.6
 
     @property
     def cycle_s(self) -> float:
@@ -66,6 +80,18 @@ class CrawlReference:
     base_xy: np.ndarray  # planned base position (x, y), m
     base_yaw: float  # planned base heading, rad
     touchdown: bool = False  # True on the tick the swing foot lands
+
+
+def min_triangle_depth(
+    nominal: dict[str, np.ndarray], config: CrawlConfig, margin: float | None = None
+) -> float:
+    """The least depth (inradius, m) of a support triangle to lift a foot from: ``margin``
+    (default ``config.com_margin``) + ``triangle_reserve``, or ``min_triangle_fraction`` of
+    the nominal stance's shallowest triangle (``nominal``: foot (x, y) offsets), the larger."""
+    pts = {k: np.asarray(v, dtype=float)[:2] for k, v in nominal.items()}
+    nominal_depth = min(triangle_depth(np.array([p for j, p in pts.items() if j != k])) for k in pts)
+    m = config.com_margin if margin is None else margin
+    return max(m + config.triangle_reserve, config.min_triangle_fraction * nominal_depth)
 
 
 def _smooth(s: float) -> float:
@@ -105,10 +131,27 @@ class StaticCrawl:
     _probe: float = 0.0
     cycles_done: int = 0
     legs_done: int = 0
+    #: what the next lift-off waits on ("" when nothing): "CoM 24 of 40 mm inside the triangle for FL"
+    waiting: str = ""
+    #: how long the current lift-off has waited past its shift, s
+    waited_s: float = 0.0
+    #: why the next leg cannot start at all ("" when it can): its support triangle is too thin
+    blocked: str = ""
 
     def __post_init__(self) -> None:
         self.feet = {k: np.array(v, dtype=float) for k, v in self.feet.items()}
         self.base_xy = np.array(self.base_xy, dtype=float)
+        self.min_depth = min_triangle_depth(self.nominal, self.config)
+
+    def _next_safe_foot(self) -> str | None:
+        """The next foot in the sequence whose lifting leaves a deep enough triangle (the
+        sequence moves on to it), or None if no foot's does."""
+        for k in range(4):
+            foot = CRAWL_SEQUENCE[(self.leg_index + k) % 4]
+            if triangle_depth(self.support_triangle(foot)) >= self.min_depth:
+                self.leg_index += k
+                return foot
+        return None
 
     @property
     def swing_foot(self) -> str:
@@ -156,6 +199,23 @@ class StaticCrawl:
         touchdown = False
         if self.phase == "shift":
             if self.t_phase == 0.0:
+                safe = self._next_safe_foot()
+                if safe is None:  # too thin to step from: hold on four feet, say so
+                    depth = triangle_depth(self.support_triangle(foot))
+                    mm = f"{depth * 1e3:.0f} mm deep (needs {self.min_depth * 1e3:.0f})"
+                    self.blocked = f"no foot can lift: the triangle for {foot} is {mm}"
+                    return CrawlReference(
+                        "shift",
+                        None,
+                        None,
+                        None,
+                        stance_all,
+                        np.asarray(com_xy[:2], dtype=float).copy(),
+                        self.base_xy.copy(),
+                        self.base_yaw,
+                    )
+                self.blocked = ""
+                foot = safe
                 self._com_from = np.array(com_xy[:2], dtype=float)
                 self._com_goal = shift_target(self._com_from, self.support_triangle(foot), cfg.com_margin)
                 dist = float(np.linalg.norm(self._com_goal - self._com_from))
@@ -168,6 +228,14 @@ class StaticCrawl:
                 "shift", None, None, None, stance_all, com, self.base_xy.copy(), self.base_yaw
             )
             if self.t_phase >= self._shift_duration:
+                need = cfg.com_margin - cfg.liftoff_tolerance
+                depth = signed_margin(np.asarray(com_xy[:2], dtype=float), self.support_triangle(foot))
+                if depth < need:  # not inside yet: hold the CoM target and wait
+                    self.waited_s += dt
+                    got = max(depth, 0.0) * 1e3
+                    self.waiting = f"CoM {got:.0f} of {need * 1e3:.0f} mm inside the triangle for {foot}"
+                    return ref
+                self.waiting, self.waited_s = "", 0.0
                 self.phase, self.t_phase = "swing", 0.0
                 self._start = self.feet[foot].copy()
                 self._goal = self._foothold(foot, v, wz)

@@ -54,6 +54,9 @@ class TeleopConfig:
     com_residual_limit: float = 0.15  # m/s
     com_residual_hold_s: float = 0.3
     auto_step_length: float = 0.10  # m per foot per automatic cycle
+    # An automatic step whose CoM has not got into the next triangle this long after its
+    # shift is abandoned (named in the report), s; TS2b then tracks the hand without steps.
+    auto_step_wait_s: float = 1.5
     # TS3: lift clearance and timings
     foot_clearance: float = 0.06  # m
     ts3_shift_s: float = 1.5

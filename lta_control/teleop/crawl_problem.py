@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pinocchio as pin
 
 from lta_control.gait.moving_crawl import MovingCrawl, MovingCrawlReference
 from lta_control.gait.static_crawl import StaticCrawl
@@ -65,9 +66,15 @@ class CrawlProblem:
         # Targets start at the current base pose (attitude included): a level-base target
         # here made the first crawl tick command joint rates of ~8 rad/s after a strategy
         # that had left the base pitched.
+        # ... and are brought level (roll, pitch to zero, heading kept) over the crawl's
+        # first CoM shift, before any foot lifts: TS2b's automatic steps from a base that
+        # TS2b had rolled 0.08 rad fell sideways (operator session seed 13, bench/session_fuzz.py).
         self.z = c.kin.placement(c.frames.base).translation[2]
         self.R0 = c.kin.placement(c.frames.base).rotation.copy()
         self.yaw0 = crawl.base_yaw
+        self._tilt = pin.log3(self.R0.T @ c.level_pose()[1])  # R0 -> level, in R0's axes
+        self._level_s = crawl.config.shift_s
+        self._t = 0.0
 
     def tick(
         self,
@@ -112,5 +119,8 @@ class CrawlProblem:
         dyaw = ref.base_yaw - self.yaw0
         cy, sy = math.cos(dyaw), math.sin(dyaw)
         Rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-        self.base_task.set_target(np.array([ref.base_xy[0], ref.base_xy[1], self.z]), Rz @ self.R0)
+        self._t += c.config.dt
+        x = min(self._t / self._level_s, 1.0)
+        R = self.R0 @ pin.exp3(x * x * x * (10.0 + x * (-15.0 + 6.0 * x)) * self._tilt)  # min-jerk
+        self.base_task.set_target(np.array([ref.base_xy[0], ref.base_xy[1], self.z]), Rz @ R)
         return StrategyUpdate(stance=stance, add=add, remove=remove, velocity_command=velocity_command)

@@ -19,12 +19,13 @@ import numpy as np
 import pinocchio as pin
 
 from lta_control.errors import LtaError
+from lta_control.gait.static_crawl import min_triangle_depth
 from lta_control.teleop.mapping import RelativePoseMap
 from lta_control.teleop.problem import NO_UPDATE, Problem, StrategyUpdate
 from lta_control.teleop.strategy_base import ALL, TS3_FOOT, Strategy, base_hold_task
 from lta_control.types import HandPose
 from lta_control.wbc.constraints import HaltConstraint
-from lta_control.wbc.support_polygon import shift_target, signed_margin
+from lta_control.wbc.support_polygon import shift_target, signed_margin, triangle_depth
 from lta_control.wbc.tasks import ComTask, FrameTask
 
 
@@ -117,6 +118,15 @@ class Foot(Strategy):
         c = self.ctl
         cfg = c.config
         self.t_phase += cfg.dt
+        if self.phase is Phase.SHIFT and self.t_phase <= cfg.dt and c.wbc:
+            depth = triangle_depth(self.tri)
+            need = min_triangle_depth(c.nominal_offsets(), cfg.crawl, cfg.ts3_triangle_margin)
+            if depth < need:  # a stance the last strategy left too thin to stand on three feet
+                self.gave_up = (
+                    f"the triangle of the other feet is {depth * 1e3:.0f} mm deep (needs {need * 1e3:.0f})"
+                )
+                self._go(Phase.GAVE_UP)
+                return self._hold_here()
         if self.phase is Phase.SHIFT:
             s = self._smooth(self.shift_s)
             self.com_task.target[:2] = (1 - s) * self.com_from + s * self.com_goal
@@ -138,10 +148,7 @@ class Foot(Strategy):
                     self.gave_up = f"{self.waiting} after {self.t_phase:.1f} s"
                     self.waiting = ""
                     self._go(Phase.GAVE_UP)
-                    # hold here: the CoM and base targets stop where the IK body is now
-                    self.com_task.target[:2] = c.kin.com[:2]
-                    M = c.kin.placement(c.frames.base)
-                    self.base_hold.set_target(M.translation.copy(), M.rotation.copy())
+                    return self._hold_here()
             else:
                 self.waiting = "CoM shifting"
         elif self.phase is Phase.GAVE_UP:
@@ -183,6 +190,14 @@ class Foot(Strategy):
                 self.foot_task.set_target(p, np.eye(3))
                 if s >= 1.0:
                     return self._down()
+        return NO_UPDATE
+
+    def _hold_here(self) -> StrategyUpdate:
+        """Given up: the CoM and base targets stop where the IK body is now (four feet down)."""
+        c = self.ctl
+        self.com_task.target[:2] = c.kin.com[:2]
+        M = c.kin.placement(c.frames.base)
+        self.base_hold.set_target(M.translation.copy(), M.rotation.copy())
         return NO_UPDATE
 
     def _level_base(self, s: float) -> None:

@@ -92,6 +92,7 @@ class Base(Strategy):
         cfg = c.config
         self.stepping: StaticCrawl | None = None
         self.steps: CrawlProblem | None = None
+        self.no_steps = False  # an automatic step was abandoned: no more this episode
         self._breach_since: float | None = None
         problem = self._track_problem()
         M = c.kin.placement(c.frames.base)
@@ -170,7 +171,9 @@ class Base(Strategy):
         D = c.com_residual
         if D is None:
             return NO_UPDATE
-        if max(abs(D[0]), abs(D[1])) > cfg.com_residual_limit:
+        # Not while the body still moves from what came before (TS4 left mid-shift): steps
+        # started then fell (session seed 28); the breach must outlast the sway.
+        if max(abs(D[0]), abs(D[1])) > cfg.com_residual_limit and not self.no_steps and c.body_settled():
             if self._breach_since is None:
                 self._breach_since = c.t
             elif c.t - self._breach_since >= cfg.com_residual_hold_s:
@@ -203,6 +206,21 @@ class Base(Strategy):
     def _update_stepping(self) -> StrategyUpdate:
         c = self.ctl
         assert self.stepping is not None and self.steps is not None
+        cfg = c.config
+        self.waiting = self.stepping.waiting
+        if self.stepping.blocked:
+            self.gave_up = f"automatic step not taken: {self.stepping.blocked}"
+            self.no_steps = True
+            self.stepping = self.steps = None
+            return StrategyUpdate(problem=self._track_problem())
+        if self.stepping.waited_s > cfg.auto_step_wait_s:
+            # The CoM cannot get deep enough into the next triangle (a thin stance that an
+            # earlier strategy left): no automatic step this episode; the base tracks again.
+            self.gave_up = f"automatic step abandoned: {self.waiting} after {self.stepping.waited_s:.1f} s"
+            self.waiting = ""
+            self.no_steps = True
+            self.stepping = self.steps = None
+            return StrategyUpdate(problem=self._track_problem())
         if self.finishing and self.stepping.feet_down:
             # The operator asked for another strategy (TS0 above all): no new leg starts;
             # a foot in the air has just been set down (this waits at most one swing).
@@ -279,6 +297,7 @@ class Crawl(Strategy):
         else:
             v, wz = _hand_velocity(c, self.map, self.hand)
             self.v_body, self.yaw_rate = v, wz
+        self.waiting = getattr(self.crawl, "blocked", "") or getattr(self.crawl, "waiting", "")
         return self.problem.tick(self.crawl, v, wz, velocity_command=np.array([v[0], v[1], wz]))
 
 

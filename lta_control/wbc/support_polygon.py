@@ -135,3 +135,13 @@ def project_into(point_xy: np.ndarray, N: np.ndarray, d: np.ndarray, tol: float 
         if dist < best_d and feasible(q):
             best, best_d = q, dist
     return best
+
+
+def triangle_depth(vertices_xy: np.ndarray) -> float:
+    """How deep a point can be inside the triangle ``vertices_xy`` (3, 2): its inradius
+    2·area / perimeter, m (0 for a degenerate triangle). A CoM cannot be held further
+    inside than this, whatever the target."""
+    a, b, c = (np.asarray(v, dtype=float)[:2] for v in vertices_xy)
+    area2 = abs(float((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])))
+    perimeter = float(np.linalg.norm(b - a) + np.linalg.norm(c - b) + np.linalg.norm(a - c))
+    return area2 / perimeter if perimeter > 0.0 else 0.0
