@@ -20,8 +20,9 @@ The promises and their thresholds (world frame, metres, radians):
   inside the other three feet (``com_outside``);
 - TS4: the EE stays where it was relative to the base (``ee_moved``, > ``HALTED_EE_STEPPING_M``)
   and a velocity command held ≥ 3 s moves the base ≥ 2 cm (``base_not_moving``);
-- TS5, held ≥ 5 s: home, i.e. roll and pitch ≤ ``HOME_TILT_RAD``, the height within
-  ``HOME_HEIGHT_M`` of nominal above the feet, arm joints within ``HOME_JOINT_RAD``
+- TS5, held ≥ 5 s: home, i.e. roll and pitch ≤ ``HOME_TILT_RAD``, the height above the
+  feet within ``HOME_HEIGHT_M`` of where the robot stood at the session's start (PD sag
+  included), arm joints within ``HOME_JOINT_RAD``
   (``not_home``);
 - a selection of TS0 obeyed within ``TS0_LATENCY_S`` (``ts0_slow``, the strategy left).
 Falls, joint-limit violations and QP failures come from the replay report itself.
@@ -51,6 +52,7 @@ TS0_LATENCY_S = 1.0
 #: what holds its base back beyond it: ``BASE_SHORT_M`` in lta_control/teleop/strategies.py)
 FOLLOW_TOLERANCE_M = 0.015
 _LATCH_S = 0.2
+_STAND_S = 1.0  # the home stance is measured this long into the session (its TS0 lead-in)
 
 
 @dataclass(frozen=True)
@@ -132,10 +134,15 @@ class PromiseChecker:
         self.episodes: list[EpisodeFacts] = []
         self.ep: _Episode | None = None
         self._latencies_seen = 0
+        #: the base's height above the feet, standing at home before the first gesture (m)
+        self.standing_height: float | None = None
         self._last_t = 0.0
 
     def __call__(self, t: float, ctl, sim) -> None:
         self._last_t = t
+        if self.standing_height is None and ctl.measured is not None and t >= _STAND_S:
+            feet_z = float(np.mean([ctl.measured_feet[k][2] for k in FOOT_ORDER]))
+            self.standing_height = float(ctl.measured.base_pos[2]) - feet_z
         name = str(ctl.strategy.name)
         if self.ep is None or self.ep.name != name:
             self._close(ctl)
@@ -231,7 +238,7 @@ class PromiseChecker:
                 ep.dz_min,
                 stepped,
                 ep.gave_up,
-                _not_home(ctl, ep.last_m) if name == "TS5" else None,
+                _not_home(ctl, ep.last_m, self.standing_height) if name == "TS5" else None,
             )
         )
         if ep.slip > STANCE_SLIP_M:
@@ -270,7 +277,7 @@ class PromiseChecker:
                     name, "base_not_moving", t, f"base moved {moved * 1e3:.0f} mm in {ep.moving_s:.1f} s"
                 )
         if name == "TS5" and lasted >= 5.0:
-            why = _not_home(ctl, ep.last_m)
+            why = _not_home(ctl, ep.last_m, self.standing_height)
             if why:
                 self._broke(name, "not_home", t, why)
 
@@ -278,11 +285,12 @@ class PromiseChecker:
         self.broken.append(BrokenPromise(strategy, kind, round(t, 3), detail))
 
 
-def _not_home(ctl, m) -> str | None:
-    """Why the measured robot ``m`` is not home (attitude, height, arm joints), or None."""
+def _not_home(ctl, m, standing_height: float) -> str | None:
+    """Why the measured robot ``m`` is not home (attitude, its height above the feet against
+    ``standing_height``, the height it stood at when the session began, and arm joints)."""
     roll, pitch, _ = Rotation.from_quat(m.base_quat).as_euler("xyz")
     feet_z = float(np.mean([ctl.measured_feet[k][2] for k in FOOT_ORDER]))
-    dz = float(m.base_pos[2]) - feet_z - (ctl.desc.home_base_height - ctl.desc.foot_radius)
+    dz = float(m.base_pos[2]) - feet_z - standing_height
     home = ctl.frames.joints_of(ctl.frames.home_q())
     arm = [i for i, j in enumerate(ctl.desc.joints) if j.name in ctl.desc.arm_joints]
     dq = float(np.max(np.abs(m.q[arm] - home[arm]))) if arm else 0.0
@@ -290,7 +298,7 @@ def _not_home(ctl, m) -> str | None:
     if max(abs(roll), abs(pitch)) > HOME_TILT_RAD:
         bad.append(f"roll {roll:.3f} pitch {pitch:.3f} rad")
     if abs(dz) > HOME_HEIGHT_M:
-        bad.append(f"height {dz * 1e3:+.0f} mm off nominal")
+        bad.append(f"height {dz * 1e3:+.0f} mm off the starting stance")
     if dq > HOME_JOINT_RAD:
         bad.append(f"an arm joint {dq:.2f} rad from home")
     return ", ".join(bad) or None if not math.isnan(dz) else "no measurement"

@@ -81,7 +81,13 @@ class Foot(Strategy):
         self.tri = c.support_points(self.others)
         # Goal in the IK CoM's terms, depth measured on the real support triangle.
         offset = c.kin.com[:2] - c.com_xy()
-        self.com_goal = shift_target(c.com_xy(), self.tri, cfg.ts3_triangle_margin) + offset
+        # Lift-off depth: ts3_triangle_margin - 1 cm, or 45 % of the nominal stance's triangle
+        # depth where that is less: go2_z1's triangles are 95 mm deep (b1_z1's 146), and its
+        # CoM stalled at 47-49 of 50 mm in 12 of 64 fuzzed TS3 episodes.
+        nominal = triangle_depth(np.array([v for k, v in c.nominal_offsets().items() if k != self.foot]))
+        self.need = min(cfg.ts3_triangle_margin - 0.01, 0.45 * nominal)
+        goal = min(cfg.ts3_triangle_margin, 0.65 * nominal)  # the CoM settles ~1 cm short of it
+        self.com_goal = shift_target(c.com_xy(), self.tri, goal) + offset
         # Far shifts (from the far side of the last triangle: 15-17 cm diagonally) go slower:
         # at 1.5 s the body overshot by 6 cm and the halted EE lagged 34 mm behind it.
         self.shift_s = max(
@@ -133,7 +139,7 @@ class Foot(Strategy):
             self._level_base(s)
             self.tri = c.support_points(self.others)
             depth = signed_margin(c.com_xy(), self.tri)
-            need = cfg.ts3_triangle_margin - 0.01
+            need = self.need
             settled = c.body_settled()
             if self.finishing:
                 self._go(Phase.DONE)
