@@ -118,16 +118,17 @@ class Crawl(Strategy):
 
     @property
     def busy(self) -> bool:
-        """A foot is in the air: leaving waits for it to land (at most one swing), not for
-        the leg's CoM shift, which four feet on the ground can abandon at once."""
-        return not self.crawl.feet_down
+        """Between legs only: leaving TS4 mid-shift (four feet down, the CoM moving) was tried
+        for issue 31 and made the next strategy (TS5 on the sample clip) slip a foot 20 mm;
+        TS4 still finishes its leg (up to one shift + swing, ~1.5 s: open)."""
+        return not self.crawl.at_leg_boundary()
 
     def update(self, hand: HandPose | None) -> StrategyUpdate:
         c = self.ctl
         if hand is not None:
             self.hand = hand
         if self.finishing:
-            if self.crawl.feet_down:
+            if self.crawl.at_leg_boundary():
                 return NO_UPDATE
             v, wz = self.v_body, self.yaw_rate  # finish the step at the speed it started with
         else:
@@ -217,31 +218,18 @@ class GaitWalk(Strategy):
 
 
 class Home(Strategy):
-    """TS5: every joint back to its home position and the base home in attitude (feet
-    stay, CoM kept in the polygon).
+    """TS5: every joint back to its home position (feet stay, CoM kept in the polygon).
 
-    The base goes level at its nominal height above the feet, heading kept
-    (:meth:`~lta_control.teleop.robot_readouts.RobotReadouts.level_pose`), with a weight
-    ``w_home_base`` above the posture's: where earlier steps left the feet off their
-    nominal places, home joints and a level base cannot both hold, and the attitude wins
-    (the joints come as close to home as the feet allow).
+    The base's attitude is not a task of its own: a level-base task (weight 10-100 over the
+    posture) slipped the stance feet 13-15 mm on the sample clip after TS4's crawl, against
+    1.4 mm without it, so TS5 homes the joints only (issue 31 leaves this open).
     """
 
     def enter(self, hand: HandPose | None) -> Problem:
         c = self.ctl
         cfg = c.config
-        base = FrameTask(
-            c.kin,
-            c.desc.base_frame,
-            cfg.w_home_base * np.array([0, 0, 1, 1, 1, 0.0]),
-            cfg.home_gain,
-            name="base",
-        )
-        base.set_target(*c.level_pose())
         return Problem(
-            stance=c.all_feet,
-            tasks=(base,),
-            limb=(PostureTask(c.kin, c.frames.home_q(), cfg.w_home, cfg.home_gain),),
+            stance=c.all_feet, limb=(PostureTask(c.kin, c.frames.home_q(), cfg.w_home, cfg.home_gain),)
         )
 
 
