@@ -99,6 +99,7 @@ class TeleopConfig:
     # TS5: home
     home_gain: float = 2.0  # 1/s
     w_home: float = 1.0
+    w_home_base: float = 10.0  # base height/roll/pitch toward level at the nominal height
     # input
     debounce_s: float = 0.25
     # No operator frame for this long: TS0 (a stopped stream holds the robot within 100 ms).

@@ -114,21 +114,28 @@ class Crawl(Strategy):
         self.hand = hand
         self.v_body = np.zeros(2)
         self.yaw_rate = 0.0
+        self.settled = 0
         return self.problem.problem
+
+    #: ticks that all four feet must be down (measured) before TS4 may end, once it is asked to
+    SETTLE_TICKS = 150
 
     @property
     def busy(self) -> bool:
-        """Between legs only: leaving TS4 mid-shift (four feet down, the CoM moving) was tried
-        for issue 31 and made the next strategy (TS5 on the sample clip) slip a foot 20 mm;
-        TS4 still finishes its leg (up to one shift + swing, ~1.5 s: open)."""
-        return not self.crawl.at_leg_boundary()
+        """Leaving waits for a foot in the air to land (at most one swing) and then for all four
+        to be down for SETTLE_TICKS (0.3 s), not for the leg's CoM shift, which four feet on
+        the ground can abandon. Without the settle, TS5 starting 0.13 s after a touchdown slid
+        the just-landed foot 30 mm (sample clip)."""
+        return self.settled < self.SETTLE_TICKS
 
     def update(self, hand: HandPose | None) -> StrategyUpdate:
         c = self.ctl
         if hand is not None:
             self.hand = hand
         if self.finishing:
-            if self.crawl.at_leg_boundary():
+            if self.crawl.feet_down:
+                down = all(c.foot_in_contact(k) for k in c.all_feet) and c.body_settled()
+                self.settled = self.settled + 1 if down else 0
                 return NO_UPDATE
             v, wz = self.v_body, self.yaw_rate  # finish the step at the speed it started with
         else:
@@ -218,18 +225,27 @@ class GaitWalk(Strategy):
 
 
 class Home(Strategy):
-    """TS5: every joint back to its home position (feet stay, CoM kept in the polygon).
+    """TS5: every joint back to its home position and the base home in attitude (feet
+    stay, CoM kept in the polygon).
 
-    The base's attitude is not a task of its own: a level-base task (weight 10-100 over the
-    posture) slipped the stance feet 13-15 mm on the sample clip after TS4's crawl, against
-    1.4 mm without it, so TS5 homes the joints only (issue 31 leaves this open).
+    The base goes level at its nominal height above the feet, heading kept
+    (:meth:`~lta_control.teleop.robot_readouts.RobotReadouts.level_pose`), weighted
+    ``w_home_base`` above the posture: where earlier steps left the feet off their nominal
+    places (the sample clip's TS4 leaves the left feet 5-6 cm inboard), home joints alone
+    rolled the base 0.11 rad; the attitude wins and the joints come as close to home as the
+    feet allow.
     """
 
     def enter(self, hand: HandPose | None) -> Problem:
         c = self.ctl
         cfg = c.config
+        mask = np.array([0, 0, 1, 1, 1, 0.0])
+        base = FrameTask(c.kin, c.desc.base_frame, cfg.w_home_base * mask, cfg.home_gain, name="base")
+        base.set_target(*c.level_pose())
         return Problem(
-            stance=c.all_feet, limb=(PostureTask(c.kin, c.frames.home_q(), cfg.w_home, cfg.home_gain),)
+            stance=c.all_feet,
+            tasks=(base,),
+            limb=(PostureTask(c.kin, c.frames.home_q(), cfg.w_home, cfg.home_gain),),
         )
 
 

@@ -44,23 +44,24 @@ def _episodes(out: SessionOutcome, prefix: str) -> list[EpisodeFacts]:
     return [e for e in out.episodes if e.strategy.startswith(prefix)]
 
 
-def _clean(out: SessionOutcome, allow: set[tuple[str, str]] = frozenset()) -> None:
-    """No fall, limit violation or QP failure; no broken promise but those in ``allow``."""
+def _clean(out: SessionOutcome) -> None:
     r = out.report
     assert not r["fell"] and r["joint_limit_violations"] == 0 and r["qp_failures"] == 0
-    assert [b for b in out.broken if (b.strategy, b.kind) not in allow] == [], out.broken
+    assert out.broken == (), out.broken
 
 
 def test_sample_clip_every_strategy_does_what_it_promises(sample_promises) -> None:
     # Labels are not enough: TS3a-d each lift their foot, TS2a moves the base down as the
-    # hand asks (5 cm), nothing else breaks a promise (TS5's attitude is still open: issue 31).
+    # hand asks (5 cm), TS5 brings the robot home, nothing breaks a promise.
     out = sample_promises["b1_z1"]
-    _clean(out, allow={("TS5", "not_home")})
+    _clean(out)
     ts3 = _episodes(out, "TS3")
     assert [e.strategy for e in ts3] == ["TS3a", "TS3b", "TS3c", "TS3d"]
     assert all(e.foot_rise_m > 0.8 * CLEARANCE and e.gave_up is None for e in ts3), ts3
     (ts2a,) = _episodes(out, "TS2a")
     assert ts2a.base_dz_min_m < -0.03
+    (ts5,) = _episodes(out, "TS5")
+    assert ts5.not_home is None
     assert out.report["give_ups"]["count"] == 0
 
 
@@ -75,11 +76,13 @@ def test_sample_clip_keeps_its_promises_on_the_other_robots(sample_promises, rob
 
 def test_ts3_lifts_its_foot_from_the_lowered_tilted_base_ts2a_leaves(sessions) -> None:
     out = sessions["lowered"]
-    _clean(out, allow={("TS5", "not_home")})  # TS5's attitude: open (issue 31)
+    _clean(out)
     (ts2a,) = _episodes(out, "TS2a")
     assert ts2a.base_dz_min_m < -0.025  # the base went down with the hand
     (ts3a,) = _episodes(out, "TS3a")
     assert ts3a.foot_rise_m > 0.8 * CLEARANCE and ts3a.gave_up is None
+    (ts5,) = _episodes(out, "TS5")
+    assert ts5.not_home is None  # level and at its height again, arm home
 
 
 def test_ts0_stops_ts2b_stepping_and_the_halted_ee_holds_in_the_world(sessions) -> None:
