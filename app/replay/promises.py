@@ -38,6 +38,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from lta_control.teleop.config import TeleopConfig
+from lta_control.types import MeasuredState
 from lta_control.wbc.support_polygon import signed_margin
 from robots.description import FOOT_ORDER
 
@@ -109,6 +110,12 @@ class _Episode:
     foot_z0: float = 0.0
     dz_min: float = 0.0
     said_why: str = ""  # TS2: what the strategy said holds its base back (last tick)
+    # the last tick's measured base position, EE, EE target, base target and measurement
+    last_base: np.ndarray | None = None
+    last_ee: np.ndarray | None = None
+    last_target: np.ndarray | None = None
+    last_base_target: np.ndarray | None = None
+    last_m: MeasuredState | None = None
 
 
 def _follow(d_cmd: np.ndarray, d_got: np.ndarray) -> str | None:
@@ -211,17 +218,15 @@ class PromiseChecker:
         if ep.name == "TS4" and float(np.linalg.norm(ctl.velocity_command[:2])) > 0.03:
             ep.moving_s += ctl.config.dt
         ep.dz_min = min(ep.dz_min, float(m.base_pos[2] - ep.base0[2]))
-        ep.last_base = m.base_pos.copy()  # type: ignore[attr-defined]
-        ep.last_ee = ee.copy()  # type: ignore[attr-defined]
-        ep.last_target = None if ctl.ee_target is None else ctl.ee_target[0].copy()  # type: ignore[attr-defined]
-        ep.last_base_target = (  # type: ignore[attr-defined]
-            None if base_task is None else np.array(base_task.p_target, dtype=float)
-        )
-        ep.last_m = m  # type: ignore[attr-defined]
+        ep.last_base = m.base_pos.copy()
+        ep.last_ee = ee.copy()
+        ep.last_target = None if ctl.ee_target is None else ctl.ee_target[0].copy()
+        ep.last_base_target = None if base_task is None else np.array(base_task.p_target, dtype=float)
+        ep.last_m = m
 
     def _close(self, ctl) -> None:
         ep = self.ep
-        if ep is None or not hasattr(ep, "last_ee"):
+        if ep is None or ep.last_ee is None:  # no measured tick in it
             return
         t, name, cfg = self._last_t, ep.name, ctl.config
         lasted = t - ep.t0

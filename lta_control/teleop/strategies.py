@@ -122,20 +122,20 @@ class Crawl(Strategy):
 
     @property
     def busy(self) -> bool:
-        """Leaving waits for a foot in the air to land (at most one swing) and then for all four
-        to be down for SETTLE_TICKS (0.3 s), not for the leg's CoM shift, which four feet on
-        the ground can abandon. Without the settle, TS5 starting 0.13 s after a touchdown slid
-        the just-landed foot 30 mm (sample clip)."""
+        """Leaving waits for a foot in the air to land (at most one swing) and for all four to
+        have been down for SETTLE_TICKS (0.3 s), not for the leg's CoM shift, which four feet
+        on the ground can abandon. Without the settle, TS5 starting 0.13 s after a touchdown
+        slid the just-landed foot 30 mm (sample clip)."""
         return self.settled < self.SETTLE_TICKS
 
     def update(self, hand: HandPose | None) -> StrategyUpdate:
         c = self.ctl
         if hand is not None:
             self.hand = hand
+        down = self.crawl.feet_down and all(c.foot_in_contact(k) for k in c.all_feet)
+        self.settled = self.settled + 1 if down else 0
         if self.finishing:
             if self.crawl.feet_down:
-                down = all(c.foot_in_contact(k) for k in c.all_feet) and c.body_settled()
-                self.settled = self.settled + 1 if down else 0
                 return NO_UPDATE
             v, wz = self.v_body, self.yaw_rate  # finish the step at the speed it started with
         else:
